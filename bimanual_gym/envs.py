@@ -1,0 +1,59 @@
+"""The registered tasks: thin wiring of a scene and a task into :class:`BimanualEnv`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bimanual_gym.env import BimanualEnv
+from bimanual_gym.scenes.fetch_table import FetchTableScene
+from bimanual_gym.scenes.point_table import PointTableScene
+from bimanual_gym.tasks.rearrange import Rearrange
+from bimanual_gym.tasks.stack_tower import StackTower
+
+
+class BimanualRearrangeEnv(BimanualEnv):
+    """Two Fetch robots move ``n_objects`` blocks to their goals on the table (pushing or grasping).
+
+    :param n_objects: number of blocks
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    def __init__(self, n_objects: int = 2, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        scene = FetchTableScene(**(scene_kwargs or {}))
+        super().__init__(scene, Rearrange(scene, n_objects), **kwargs)
+
+
+class BimanualStackTowerEnv(BimanualEnv):
+    """Two Fetch robots stack ``n_objects`` blocks into ``n_towers`` towers at goal positions.
+
+    :param n_objects: number of blocks
+    :param n_towers: number of towers the blocks are split into
+    :param goal_height_range: goal height range above the table for the single-block stage, m
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    def __init__(
+        self,
+        n_objects: int = 2,
+        n_towers: int = 1,
+        goal_height_range: tuple[float, float] = (0.0, 0.3),
+        scene_kwargs: dict[str, Any] | None = None,
+        **kwargs: Any,
+    ) -> None:
+        scene = FetchTableScene(**(scene_kwargs or {}))
+        super().__init__(scene, StackTower(scene, n_objects, n_towers, goal_height_range), **kwargs)
+
+
+class BimanualPointRearrangeEnv(BimanualEnv):
+    """Two mass points push ``n_objects`` discs to their goals on a walled plane: the CPU-cheap Rearrange.
+
+    :param n_objects: number of discs
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`PointTableScene`
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    def __init__(self, n_objects: int = 2, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        scene = PointTableScene(**(scene_kwargs or {}))
+        super().__init__(scene, Rearrange(scene, n_objects), **kwargs)

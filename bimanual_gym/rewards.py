@@ -1,0 +1,49 @@
+"""Goal rewards shared by every task, vectorised for SB3's HerReplayBuffer."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+REWARD_TYPES = ("sparse", "informative", "dense")
+#: the ``info`` key the collision penalty reads
+COLLISION_KEY = "grippers_in_contact"
+
+
+def goal_distances(achieved_goal: np.ndarray, desired_goal: np.ndarray, goal_dim: int) -> np.ndarray:
+    """Per-region Euclidean distances ``(..., M)`` between flat goal vectors ``(..., M * goal_dim)``."""
+    achieved = np.asarray(achieved_goal, dtype=np.float64)
+    desired = np.asarray(desired_goal, dtype=np.float64)
+    delta = (achieved - desired).reshape(*achieved.shape[:-1], -1, goal_dim)
+    return np.linalg.norm(delta, axis=-1)
+
+
+def goal_reward(distances: np.ndarray, distance_threshold: float, reward_type: str) -> np.ndarray:
+    """``sparse``: 1 when every region is within the threshold of its goal, else 0. ``informative``: 1 per region
+    within the threshold (the paper's informative reward). ``dense``: minus the summed distances (for debugging)."""
+    reached = distances < distance_threshold
+    if reward_type == "sparse":
+        return reached.all(axis=-1).astype(np.float64)
+    if reward_type == "informative":
+        return reached.sum(axis=-1).astype(np.float64)
+    if reward_type == "dense":
+        return -distances.sum(axis=-1)
+    raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
+
+
+def collisions_from_info(info: Mapping | np.ndarray | list, batch_shape: tuple[int, ...]) -> np.ndarray:
+    """The ``grippers_in_contact`` flags of a step's info dict or of a batch of them, as floats of ``batch_shape``."""
+    try:
+        if isinstance(info, Mapping):
+            flags = np.asarray(info[COLLISION_KEY], dtype=np.float64)
+        else:
+            flags = np.array([item[COLLISION_KEY] for item in np.asarray(info, dtype=object).ravel()], dtype=float)
+    except (KeyError, TypeError) as error:
+        raise ValueError(
+            f"collision_penalty > 0 makes the reward depend on info[{COLLISION_KEY!r}], which this compute_reward call "
+            "did not receive. With SB3's HerReplayBuffer pass replay_buffer_kwargs=dict(copy_info_dict=True, ...)."
+        ) from error
+    if flags.size == 1:
+        return np.full(batch_shape, float(flags.ravel()[0]))
+    return flags.reshape(batch_shape)

@@ -1,0 +1,66 @@
+"""What every robot of the suite provides to the scene, the env and the metrics."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import mujoco
+import numpy as np
+
+
+class Robot(ABC):
+    """One controllable agent: its part of the MuJoCo model, its action slice and its entity state.
+
+    Subclasses add their bodies to a :class:`mujoco.MjSpec` in ``attach`` and cache every id they need in
+    ``bind`` (called once after compilation), so the per-step methods do no name lookups.
+
+    :param name: prefix of every element of this robot in the compiled model (``"robot0"``, ``"robot1"``, ...)
+    """
+
+    #: width of this robot's slice of the joint action
+    action_dim: int
+    #: width of this robot's entity state (a row of the ``robots`` observation)
+    state_dim: int
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+
+    @property
+    def prefix(self) -> str:
+        return f"{self.name}/"
+
+    @abstractmethod
+    def attach(self, spec: mujoco.MjSpec) -> None:
+        """Add this robot to the scene spec."""
+
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Cache ids after the scene is compiled."""
+        self.model, self.data = model, data
+        self.geom_ids = np.array(
+            [g for g in range(model.ngeom) if model.body(model.geom_bodyid[g]).name.startswith(self.prefix)]
+        )
+        self.gripper_geom_ids = np.array(
+            [g for g in self.geom_ids if model.body(model.geom_bodyid[g]).name in self.gripper_body_names()]
+        )
+
+    @abstractmethod
+    def gripper_body_names(self) -> tuple[str, ...]:
+        """Full names of the bodies whose contacts with an object count as this robot manipulating it."""
+
+    @abstractmethod
+    def set_action(self, action: np.ndarray) -> None:
+        """Apply this robot's (already validated and clipped) action slice before the physics substeps."""
+
+    @abstractmethod
+    def state(self) -> np.ndarray:
+        """This robot's entity state, shape ``(state_dim,)``."""
+
+    @abstractmethod
+    def end_effector_position(self) -> np.ndarray:
+        """World position of the end effector (gripper centre or mass point), shape ``(3,)``."""
+
+    @abstractmethod
+    def place(self, target: np.ndarray) -> None:
+        """Start moving the end effector to ``target`` during the reset settling phase (see the scene)."""

@@ -1,0 +1,124 @@
+"""A Fetch arm with gymnasium-robotics' mocap end-effector control."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from bimanual_gym.robots.base import Robot
+from bimanual_gym.robots.fetch_model import ARM_JOINTS, BASE_OFFSET, FINGER_JOINTS, GRIPPER_BODIES, fetch_robot_spec
+
+GRIPPER_LOCKS = (None, "open", "closed")
+
+# Orientation of Fetch's gripper pointing down for a robot facing +x (the value gymnasium-robotics' Fetch holds).
+_GRIPPER_DOWN = np.array([np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0])
+_FINGER_OPEN = 0.05
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+
+
+class FetchArm(Robot):
+    """A Fetch robot whose gripper follows a mocap body, controlled exactly like gymnasium-robotics' Fetch.
+
+    Action ``[dx, dy, dz, grip]`` in ``[-1, 1]``: the end-effector target moves by ``action[:3] * 0.05`` m from
+    the gripper's current position (world frame), the gripper orientation is held pointing down, and both fingers
+    are position-controlled to ``finger position + grip`` (so ``+1`` opens, ``-1`` closes), as in Fetch.
+
+    Entity state (24 values): 7 arm joint positions, 7 arm joint velocities x dt, gripper-site position (3),
+    gripper-site linear velocity x dt (3), 2 finger positions, 2 finger velocities x dt. Velocities are
+    multiplied by the control period, as gymnasium-robotics does, so they read as displacement per step.
+
+    :param name: element prefix in the compiled model
+    :param base_position: world position of the robot base
+    :param yaw: heading of the robot (0 faces +x)
+    :param gripper_lock: ``None`` (the grip action works), ``"open"`` or ``"closed"`` (the fingers are held there and
+        the grip action has no effect; used by the tasks that lock the grippers)
+    :param control_dt: duration of one env step, for the velocity scaling
+    """
+
+    action_dim = 4
+    state_dim = 2 * len(ARM_JOINTS) + 6 + 2 * len(FINGER_JOINTS)
+    position_scale = 0.05
+
+    def __init__(
+        self,
+        name: str,
+        base_position: np.ndarray,
+        yaw: float,
+        gripper_lock: str | None = None,
+        control_dt: float = 0.04,
+    ) -> None:
+        super().__init__(name)
+        if gripper_lock not in GRIPPER_LOCKS:
+            raise ValueError(f"gripper_lock must be one of {GRIPPER_LOCKS}, got {gripper_lock!r}")
+        self.base_position = np.asarray(base_position, dtype=float)
+        self.yaw = float(yaw)
+        self.gripper_lock = gripper_lock
+        self.control_dt = control_dt
+        self.gripper_quat = np.zeros(4)
+        mujoco.mju_mulQuat(self.gripper_quat, yaw_quaternion(self.yaw), _GRIPPER_DOWN)
+
+    def attach(self, spec: mujoco.MjSpec) -> None:
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        offset = np.array([c * BASE_OFFSET[0] - s * BASE_OFFSET[1], s * BASE_OFFSET[0] + c * BASE_OFFSET[1], 0.0])
+        frame = spec.worldbody.add_frame(pos=self.base_position - offset, quat=yaw_quaternion(self.yaw))
+        spec.attach(fetch_robot_spec(), frame=frame, prefix=self.prefix)
+
+    def gripper_body_names(self) -> tuple[str, ...]:
+        return tuple(self.prefix + body for body in GRIPPER_BODIES)
+
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        super().bind(model, data)
+        p = self.prefix
+        self.mocap_id = model.body(p + "mocap").mocapid[0]
+        self.gripper_body = model.body(p + "gripper_link").id
+        self.grip_site = model.site(p + "grip").id
+        self.arm_qpos = np.array([model.joint(p + j).qposadr[0] for j in ARM_JOINTS])
+        self.arm_dof = np.array([model.joint(p + j).dofadr[0] for j in ARM_JOINTS])
+        self.finger_qpos = np.array([model.joint(p + j).qposadr[0] for j in FINGER_JOINTS])
+        self.finger_dof = np.array([model.joint(p + j).dofadr[0] for j in FINGER_JOINTS])
+        self.finger_actuators = np.array([model.actuator(p + j).id for j in FINGER_JOINTS])
+        weld = next(
+            i
+            for i in range(model.neq)
+            if model.eq_type[i] == mujoco.mjtEq.mjEQ_WELD and model.eq_obj1id[i] == model.body(p + "mocap").id
+        )
+        # Identity relative pose: the gripper frame is driven onto the mocap frame (as gymnasium-robotics does).
+        model.eq_data[weld, :10] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0]
+        self._velocity = np.zeros(6)
+
+    def set_action(self, action: np.ndarray) -> None:
+        data = self.data
+        data.mocap_pos[self.mocap_id] = data.xpos[self.gripper_body] + action[:3] * self.position_scale
+        data.mocap_quat[self.mocap_id] = self.gripper_quat
+        if self.gripper_lock is None:
+            data.ctrl[self.finger_actuators] = data.qpos[self.finger_qpos] + action[3]
+        else:
+            data.ctrl[self.finger_actuators] = _FINGER_OPEN if self.gripper_lock == "open" else 0.0
+
+    def place(self, target: np.ndarray) -> None:
+        # The weld drives gripper_link (not the grip site) onto the mocap; the site sits 2 cm below the link.
+        link_to_site = self.data.xpos[self.gripper_body] - self.data.site_xpos[self.grip_site]
+        self.data.mocap_pos[self.mocap_id] = target + link_to_site
+        self.data.mocap_quat[self.mocap_id] = self.gripper_quat
+        self.data.ctrl[self.finger_actuators] = 0.0 if self.gripper_lock == "closed" else _FINGER_OPEN
+
+    def end_effector_position(self) -> np.ndarray:
+        return self.data.site_xpos[self.grip_site].copy()
+
+    def state(self) -> np.ndarray:
+        data = self.data
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self.grip_site, self._velocity, 0)
+        dt = self.control_dt
+        return np.concatenate(
+            [
+                data.qpos[self.arm_qpos],
+                data.qvel[self.arm_dof] * dt,
+                data.site_xpos[self.grip_site],
+                self._velocity[3:] * dt,
+                data.qpos[self.finger_qpos],
+                data.qvel[self.finger_dof] * dt,
+            ]
+        )

@@ -1,0 +1,79 @@
+"""A planar mass point: the cheap stand-in for a Fetch arm in the mass-point tasks."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from bimanual_gym.robots.base import Robot
+
+
+class PointMass(Robot):
+    """A sphere moving on the table plane on two slide joints, driven by position actuators.
+
+    Action ``[dx, dy]`` in ``[-1, 1]``: the position target moves by ``action * 0.05`` m from the current position,
+    the planar analogue of Fetch's end-effector delta control. Entity state (4 values): position (2) and
+    velocity x dt (2).
+
+    :param name: element prefix in the compiled model
+    :param height: height of the plane the point moves on
+    :param radius: sphere radius (m)
+    :param control_dt: duration of one env step, for the velocity scaling
+    :param rgba: colour
+    """
+
+    action_dim = 2
+    state_dim = 4
+    position_scale = 0.05
+    mass = 1.0
+    # Critically damped position servo with a ~30 ms time constant: close to the lag of Fetch's mocap weld.
+    kp = 1000.0
+
+    def __init__(
+        self,
+        name: str,
+        height: float,
+        radius: float = 0.025,
+        control_dt: float = 0.04,
+        rgba: tuple[float, float, float, float] = (0.1, 0.4, 0.9, 1.0),
+    ) -> None:
+        super().__init__(name)
+        self.height, self.radius, self.control_dt, self.rgba = height, radius, control_dt, rgba
+
+    def attach(self, spec: mujoco.MjSpec) -> None:
+        p = self.prefix
+        body = spec.worldbody.add_body(name=p + "point", pos=[0.0, 0.0, self.height])
+        for axis_name, axis in (("x", [1, 0, 0]), ("y", [0, 1, 0])):
+            body.add_joint(name=p + axis_name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+            actuator = spec.add_actuator(name=p + axis_name, target=p + axis_name)
+            actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+            actuator.set_to_position(kp=self.kp, kv=2.0 * np.sqrt(self.kp * self.mass))
+        body.add_geom(
+            name=p + "point", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[self.radius, 0, 0], mass=self.mass,
+            rgba=list(self.rgba), contype=1, conaffinity=1,
+        )  # fmt: skip
+
+    def gripper_body_names(self) -> tuple[str, ...]:
+        return (self.prefix + "point",)
+
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        super().bind(model, data)
+        self.qpos = np.array([model.joint(self.prefix + a).qposadr[0] for a in "xy"])
+        self.dof = np.array([model.joint(self.prefix + a).dofadr[0] for a in "xy"])
+        self.actuators = np.array([model.actuator(self.prefix + a).id for a in "xy"])
+        self.body = model.body(self.prefix + "point").id
+
+    def set_action(self, action: np.ndarray) -> None:
+        self.data.ctrl[self.actuators] = self.data.qpos[self.qpos] + action * self.position_scale
+
+    def place(self, target: np.ndarray) -> None:
+        # A point is teleported: nothing else is moving during the reset, so there is nothing to settle.
+        self.data.qpos[self.qpos] = target[:2]
+        self.data.qvel[self.dof] = 0.0
+        self.data.ctrl[self.actuators] = target[:2]
+
+    def end_effector_position(self) -> np.ndarray:
+        return self.data.xpos[self.body].copy()
+
+    def state(self) -> np.ndarray:
+        return np.concatenate([self.data.qpos[self.qpos], self.data.qvel[self.dof] * self.control_dt])

@@ -1,0 +1,202 @@
+"""The table shared by every task: geometry, the robots on its two long sides, reset sampling and compilation."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import mujoco
+import numpy as np
+
+from bimanual_gym.regions import Region
+from bimanual_gym.robots.base import Robot
+
+# Distinct colours for objects and their goal markers, in region order (cycled beyond ten).
+PALETTE = (
+    (0.90, 0.20, 0.20),
+    (0.20, 0.45, 0.95),
+    (0.15, 0.75, 0.30),
+    (0.95, 0.75, 0.10),
+    (0.65, 0.30, 0.85),
+    (0.10, 0.80, 0.85),
+    (0.95, 0.50, 0.10),
+    (0.90, 0.40, 0.70),
+    (0.50, 0.35, 0.20),
+    (0.55, 0.55, 0.55),
+)
+GOAL_ALPHA = 0.35
+
+
+def palette_rgba(index: int, alpha: float = 1.0) -> tuple[float, float, float, float]:
+    return (*PALETTE[index % len(PALETTE)], alpha)
+
+
+class TableScene(ABC):
+    """Two robots facing each other across a ``table_size`` table centred at the world origin.
+
+    Robot ``i`` stands on the long side at ``y = (-1)^(i+1) * ...`` (robot 0 at negative ``y``). On reset each end
+    effector's projection on the table is sampled uniformly in a ``gripper_init_size`` square centred
+    ``gripper_init_offset`` from the table centre on its robot's side, at the fixed height ``gripper_init_height`` above
+    the table (paper appendix A). Objects and goals are sampled in a ``object_radius`` circle around the centre.
+
+    Subclasses choose the robots, the object type and the physics step.
+
+    :param table_size: table length (x) and depth (y), m
+    :param gripper_init_size: side of each robot's gripper start square, m
+    :param gripper_init_offset: distance from the table centre to the centre of that square along y, m
+    :param gripper_init_height: gripper start height above the table top, m
+    :param object_radius: radius of the circle in which objects and goals are sampled, m
+    """
+
+    timestep: float
+    n_substeps: int
+    table_top: float
+    goal_dim: int
+    #: centre-to-centre distance below which two sampled objects (or goals) would overlap
+    min_object_separation: float
+
+    def __init__(
+        self,
+        table_size: tuple[float, float] = (1.0, 0.7),
+        gripper_init_size: float = 0.4,
+        gripper_init_offset: float = 0.15,
+        gripper_init_height: float = 0.12,
+        object_radius: float = 0.2,
+    ) -> None:
+        for name, value in (
+            ("gripper_init_size", gripper_init_size),
+            ("gripper_init_height", gripper_init_height),
+            ("object_radius", object_radius),
+        ):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        self.table_size = np.asarray(table_size, dtype=float)
+        self.gripper_init_size = gripper_init_size
+        self.gripper_init_offset = gripper_init_offset
+        self.gripper_init_height = gripper_init_height
+        self.object_radius = object_radius
+        self.spec = mujoco.MjSpec()
+        self.spec.option.timestep = self.timestep
+        self.spec.visual.global_.offwidth = 1280
+        self.spec.visual.global_.offheight = 960
+        self.spec.worldbody.add_light(
+            pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.8] * 3
+        )
+        self.robots: list[Robot] = self.make_robots()
+        self.regions: list[Region] = []
+        self._goal_markers: list[str] = []
+        self._add_table()
+        for robot in self.robots:
+            robot.attach(self.spec)
+
+    @property
+    def control_dt(self) -> float:
+        return self.timestep * self.n_substeps
+
+    @abstractmethod
+    def make_robots(self) -> list[Robot]:
+        """The robots, robot 0 on the negative-y side."""
+
+    @abstractmethod
+    def _add_table(self) -> None:
+        """Add the floor, the table and anything fixed around it to ``self.spec``."""
+
+    @abstractmethod
+    def make_object(self, name: str, rgba: tuple[float, float, float, float]) -> Region:
+        """A movable object of this scene's kind (a block for Fetch, a disc for mass points)."""
+
+    @abstractmethod
+    def _goal_marker_size(self) -> tuple[int, list[float]]:
+        """Geom type and size of a goal marker."""
+
+    def add_region(self, region: Region, goal_marker: bool = True) -> Region:
+        """Add a region (and a transparent goal marker of its colour) to the scene before compilation."""
+        region.attach(self.spec)
+        self.regions.append(region)
+        if goal_marker:
+            kind, size = self._goal_marker_size()
+            # A mocap body per marker: MuJoCo does not recompute world-body sites after model.site_pos changes.
+            name = f"goal/{region.name}"
+            marker = self.spec.worldbody.add_body(name=name, mocap=True)
+            marker.add_site(name=name, type=kind, size=size, rgba=[*region.rgba[:3], GOAL_ALPHA])
+            self._goal_markers.append(name)
+        return region
+
+    def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """Compile the scene, bind robots and regions, and record the robots' home configuration."""
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        for robot in self.robots:
+            robot.bind(self.model, self.data)
+        for region in self.regions:
+            region.bind(self.model, self.data, self.control_dt)
+        self.goal_mocap_ids = np.array([self.model.body(name).mocapid[0] for name in self._goal_markers], dtype=int)
+        self._home_qpos = self._settle_home()
+        return self.model, self.data
+
+    def _settle_home(self) -> np.ndarray:
+        """Drive every end effector to the centre of its start square once; resets start from this pose."""
+        mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        for index, robot in enumerate(self.robots):
+            robot.place(self.gripper_start_centre(index))
+        mujoco.mj_step(self.model, self.data, nstep=self.home_settle_steps)
+        return self.data.qpos.copy()
+
+    home_settle_steps = 1000
+    #: physics steps to let end effectors reach their sampled start positions on reset
+    reset_settle_steps = 200
+
+    def gripper_start_centre(self, index: int) -> np.ndarray:
+        side = -1.0 if index == 0 else 1.0
+        return np.array([0.0, side * self.gripper_init_offset, self.table_top + self.gripper_init_height])
+
+    def reset_robots(self, rng: np.random.Generator) -> None:
+        """Restore the home pose and move each end effector to a fresh sample of its start square."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self._home_qpos
+        mujoco.mj_forward(self.model, self.data)
+        half = self.gripper_init_size / 2
+        for index, robot in enumerate(self.robots):
+            target = self.gripper_start_centre(index)
+            target[:2] += rng.uniform(-half, half, size=2)
+            robot.place(target)
+        mujoco.mj_step(self.model, self.data, nstep=self.reset_settle_steps)
+        self.data.qvel[:] = 0.0
+        self.data.time = 0.0
+
+    def sample_positions(
+        self,
+        rng: np.random.Generator,
+        n: int,
+        avoid: np.ndarray | None = None,
+        max_tries: int = 10_000,
+    ) -> np.ndarray:
+        """``n`` points ``(n, 2)`` uniform in the object circle, pairwise and from ``avoid`` at least
+        ``min_object_separation`` apart (rejection sampling)."""
+        placed = [] if avoid is None else [p[:2] for p in np.atleast_2d(avoid)]
+        points = []
+        for _ in range(max_tries):
+            if len(points) == n:
+                break
+            radius = self.object_radius * np.sqrt(rng.uniform())
+            angle = rng.uniform(0, 2 * np.pi)
+            candidate = np.array([radius * np.cos(angle), radius * np.sin(angle)])
+            if all(np.linalg.norm(candidate - p) >= self.min_object_separation for p in placed):
+                points.append(candidate)
+                placed.append(candidate)
+        if len(points) < n:
+            raise ValueError(
+                f"could not place {n} objects {self.min_object_separation} m apart in a circle of radius "
+                f"{self.object_radius} m: lower n_objects or raise object_radius"
+            )
+        return np.array(points)
+
+    def show_goals(self, goals: np.ndarray) -> None:
+        """Move the goal markers (``goals`` has one row per marked region)."""
+        for mocap, goal in zip(self.goal_mocap_ids, goals, strict=True):
+            self.data.mocap_pos[mocap] = self.goal_to_world(goal)
+
+    def goal_to_world(self, goal: np.ndarray) -> np.ndarray:
+        return goal
+
+    camera_config: dict = {"lookat": np.array([0.0, 0.0, 0.4]), "distance": 2.4, "azimuth": 25.0, "elevation": -35.0}

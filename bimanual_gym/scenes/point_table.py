@@ -1,0 +1,69 @@
+"""Two mass points on a walled plane: the cheap 2-D twin of the Fetch table."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from bimanual_gym.regions import PlanarDisc, Region
+from bimanual_gym.robots.base import Robot
+from bimanual_gym.robots.point import PointMass
+from bimanual_gym.scenes.base import TableScene
+
+BOX = mujoco.mjtGeom.mjGEOM_BOX
+
+
+class PointTableScene(TableScene):
+    """Mass points and discs moving in the plane of the table top, which is walled so nothing leaves it.
+
+    Same table size and reset sampling as :class:`FetchTableScene`; the plane has no contact with the bodies (they
+    move on slide joints), which keeps each step to a handful of analytic sphere contacts. 5 ms physics step,
+    8 substeps: the same 40 ms control period as the Fetch scene.
+    """
+
+    timestep = 0.005
+    n_substeps = 8
+    table_top = 0.0
+    goal_dim = 2
+    point_radius = 0.025
+    disc_radius = 0.03
+    min_object_separation = 0.07
+    wall_thickness = 0.02
+    # Points are teleported on reset (see PointMass.place): nothing needs settling.
+    home_settle_steps = 0
+    reset_settle_steps = 0
+    camera_config: dict = {"lookat": np.array([0.0, 0.0, 0.0]), "distance": 1.6, "azimuth": 0.0, "elevation": -70.0}
+
+    def make_robots(self) -> list[Robot]:
+        return [
+            PointMass(f"robot{i}", self.disc_radius, self.point_radius, self.control_dt, rgba)
+            for i, rgba in enumerate(((0.1, 0.1, 0.1, 1.0), (0.6, 0.6, 0.6, 1.0)))
+        ]
+
+    def gripper_start_centre(self, index: int) -> np.ndarray:
+        return super().gripper_start_centre(index)[:2]
+
+    def _add_table(self) -> None:
+        world = self.spec.worldbody
+        half_x, half_y = self.table_size / 2
+        world.add_geom(
+            name="table", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half_x, half_y, 1], rgba=[0.93, 0.93, 0.93, 1],
+            contype=0, conaffinity=0,
+        )  # fmt: skip
+        t, h = self.wall_thickness, 2 * self.disc_radius
+        for name, pos, size in (
+            ("wall/-x", [-half_x - t, 0, h], [t, half_y + 2 * t, h]),
+            ("wall/+x", [half_x + t, 0, h], [t, half_y + 2 * t, h]),
+            ("wall/-y", [0, -half_y - t, h], [half_x, t, h]),
+            ("wall/+y", [0, half_y + t, h], [half_x, t, h]),
+        ):
+            world.add_geom(name=name, type=BOX, pos=pos, size=size, rgba=[0.5, 0.5, 0.5, 1])
+
+    def make_object(self, name: str, rgba: tuple[float, float, float, float]) -> Region:
+        return PlanarDisc(name, rgba, radius=self.disc_radius, height=self.disc_radius)
+
+    def _goal_marker_size(self) -> tuple[int, list[float]]:
+        return mujoco.mjtGeom.mjGEOM_CYLINDER, [self.disc_radius, 0.002, 0]
+
+    def goal_to_world(self, goal: np.ndarray) -> np.ndarray:
+        return np.array([goal[0], goal[1], 0.002])

@@ -1,0 +1,84 @@
+"""A task: its interaction regions, where they start, where their goals are, and how long an episode lasts."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from bimanual_gym.regions import Region
+from bimanual_gym.scenes.base import TableScene, palette_rgba
+
+
+def check_count(name: str, value: object, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+class Task(ABC):
+    """Adds its regions to a scene and samples their start positions and goals on reset.
+
+    :param scene: the scene to build in (not yet compiled)
+    """
+
+    def __init__(self, scene: TableScene) -> None:
+        self.scene = scene
+        self.regions: list[Region] = []
+        self.goals = np.zeros((0, scene.goal_dim))
+
+    @property
+    @abstractmethod
+    def default_max_episode_steps(self) -> int:
+        """Episode length when the env is not given one."""
+
+    @abstractmethod
+    def build(self) -> None:
+        """Add the regions to ``self.scene`` (before it is compiled)."""
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Start positions and goals, each ``(M, goal_dim)``."""
+
+    def reset(self, rng: np.random.Generator) -> None:
+        positions, self.goals = self.sample(rng)
+        for region, position in zip(self.regions, positions, strict=True):
+            region.set_position(position)
+        self.scene.show_goals(self.goals)
+
+    def achieved_goal(self) -> np.ndarray:
+        return np.concatenate([region.position() for region in self.regions])
+
+    def desired_goal(self) -> np.ndarray:
+        return self.goals.ravel()
+
+    def region_states(self) -> np.ndarray:
+        return np.stack([region.state() for region in self.regions])
+
+
+class ObjectsTask(Task):
+    """A task whose regions are ``n_objects`` movable objects of the scene's kind, one goal each.
+
+    :param scene: the scene to build in
+    :param n_objects: number of objects (1..8 in the paper; more are allowed while they fit in the object circle)
+    """
+
+    steps_per_object = 50
+
+    def __init__(self, scene: TableScene, n_objects: int = 1) -> None:
+        super().__init__(scene)
+        self.n_objects = check_count("n_objects", n_objects)
+
+    @property
+    def default_max_episode_steps(self) -> int:
+        return self.steps_per_object * self.n_objects
+
+    def build(self) -> None:
+        for index in range(self.n_objects):
+            self.regions.append(self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index))))
+
+    def on_table(self, xy: np.ndarray) -> np.ndarray:
+        """Positions of objects resting on the table at the planar points ``xy`` ``(n, 2)``."""
+        if self.scene.goal_dim == 2:
+            return xy
+        return np.column_stack([xy, np.full(len(xy), self.scene.resting_height())])
