@@ -1,0 +1,340 @@
+"""DairPolicy: per-agent entity-attention actor and twin critics for :class:`sb3_dair.SAC`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.sac.policies import SACPolicy
+from torch import nn
+from torch.nn import functional as F
+
+from bimanual_gym.layout import EntityLayout
+from sb3_dair.dair.networks import EntityAttentionNet
+
+# Same bounds as stable_baselines3.sac.policies
+LOG_STD_MIN, LOG_STD_MAX = -20, 2
+
+WRONG_ALGORITHM = (
+    "DairPolicy needs per-agent log-probabilities, temperatures and the DAIR term, which stable_baselines3.SAC does "
+    "not compute: train it with sb3_dair.SAC (`from sb3_dair import SAC, DairPolicy; SAC(DairPolicy, env, ...)`)."
+)
+
+
+class EntityExtractor(BaseFeaturesExtractor):
+    """Parameter-free extractor turning the bimanual_gym Dict observation into entity tokens.
+
+    Returns ``(robots, regions)`` with ``robots`` ``(B, N, robot_dim)`` and the region tokens ``(B, M, region_dim)``,
+    ``region_m = concat(achieved_goal[m], regions[m], desired_goal[m])`` (see :mod:`bimanual_gym.layout`).
+    ``M`` is read from the observation itself, so the same module works for any number of regions.
+
+    :param observation_space: a Dict space following :class:`bimanual_gym.layout.EntityLayout`
+    """
+
+    def __init__(self, observation_space: spaces.Dict) -> None:
+        super().__init__(observation_space, features_dim=1)  # features_dim is unused by the DAIR networks
+        self.layout = EntityLayout.from_space(observation_space)
+
+    def forward(self, observations: dict[str, th.Tensor]) -> tuple[th.Tensor, th.Tensor]:  # type: ignore[override]
+        robots, regions = observations["robots"], observations["regions"]
+        batch, n_regions = regions.shape[0], regions.shape[1]
+        achieved = observations["achieved_goal"].reshape(batch, n_regions, -1)
+        desired = observations["desired_goal"].reshape(batch, n_regions, -1)
+        return robots, th.cat([achieved, regions, desired], dim=-1)
+
+
+class _DairNet(BasePolicy):
+    """Common part of the DAIR actor and critic: layout checks and the attention network."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: EntityExtractor,
+        features_dim: int,
+        net_kwargs: dict[str, Any],
+        normalize_images: bool = True,
+        squash_output: bool = False,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor=features_extractor,
+            normalize_images=normalize_images,
+            squash_output=squash_output,
+        )
+        self.layout = EntityLayout.from_space(observation_space)
+        self.n_agents = self.layout.n_robots
+        self.agent_action_dim = agent_action_dim(action_space, self.n_agents)
+        self.net_kwargs = net_kwargs
+
+    def tokens(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        return self.extract_features(obs, self.features_extractor)  # type: ignore[return-value]
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(features_extractor=self.features_extractor, features_dim=1, net_kwargs=self.net_kwargs)
+        return data
+
+
+class DairActor(_DairNet):
+    """Per-agent squashed-Gaussian actors ``pi_i(a_i | s)`` over the agents' action slices (paper eq. 4).
+
+    :param observation_space: entity Dict space
+    :param action_space: joint ``Box(N * a)``; agent ``i`` owns ``[i * a, (i + 1) * a)``
+    :param features_extractor: :class:`EntityExtractor`
+    :param features_dim: unused (SB3 interface)
+    :param net_kwargs: keyword arguments of :class:`~sb3_dair.dair.networks.EntityAttentionNet`
+    :param normalize_images: unused (SB3 interface)
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: EntityExtractor,
+        features_dim: int,
+        net_kwargs: dict[str, Any],
+        normalize_images: bool = True,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor, features_dim, net_kwargs, normalize_images, True
+        )
+        layout = self.layout
+        self.net = EntityAttentionNet(
+            layout.n_robots, layout.robot_dim, layout.region_dim, 2 * self.agent_action_dim, n_copies=1, **net_kwargs
+        )
+
+    def forward_dair(self, obs: PyTorchObs, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Sample joint actions with per-agent log-probabilities and the actor's attention.
+
+        :return: actions ``(B, N * a)`` in ``[-1, 1]``, log-probabilities ``(B, N)``, attention ``(B, N, N + M)``
+        """
+        robots, regions = self.tokens(obs)
+        out, attention = self.net(robots, regions)
+        mean, log_std = out[0].chunk(2, dim=-1)  # (B, N, a) each
+        log_std = th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX)
+        pre_tanh = mean if deterministic else mean + th.randn_like(mean) * log_std.exp()
+        actions = th.tanh(pre_tanh)
+        # Gaussian log-density minus log|d tanh(u)/du| = 2 (log 2 - u - softplus(-2u)) (numerically stable form)
+        gaussian = -0.5 * ((pre_tanh - mean) / log_std.exp()).square() - log_std - 0.5 * np.log(2 * np.pi)
+        log_det = 2.0 * (np.log(2.0) - pre_tanh - F.softplus(-2.0 * pre_tanh))
+        log_prob = (gaussian - log_det).sum(-1)
+        return actions.flatten(1), log_prob, attention[0]
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.forward_dair(obs, deterministic)[0]
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self(observation, deterministic)
+
+    def action_log_prob(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        # Called by stable_baselines3.SAC.train(): refuse instead of training without per-agent entropy and DAIR.
+        raise TypeError(WRONG_ALGORITHM)
+
+
+class DairCritic(_DairNet):
+    """``n_critics`` stacked copies of the per-agent soft Q-functions ``Q_i(s, a_i)`` (paper section 4.1).
+
+    :param observation_space: entity Dict space
+    :param action_space: joint ``Box(N * a)``
+    :param features_extractor: :class:`EntityExtractor`
+    :param features_dim: unused (SB3 interface)
+    :param net_kwargs: keyword arguments of :class:`~sb3_dair.dair.networks.EntityAttentionNet`
+    :param n_critics: number of twin critics
+    :param normalize_images: unused (SB3 interface)
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: EntityExtractor,
+        features_dim: int,
+        net_kwargs: dict[str, Any],
+        n_critics: int = 2,
+        normalize_images: bool = True,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor, features_dim, net_kwargs, normalize_images
+        )
+        layout = self.layout
+        self.n_critics = n_critics
+        self.net = EntityAttentionNet(
+            layout.n_robots,
+            layout.robot_dim,
+            layout.region_dim,
+            1,
+            own_extra_dim=self.agent_action_dim,
+            n_copies=n_critics,
+            **net_kwargs,
+        )
+
+    def forward_dair(self, obs: PyTorchObs, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q-values and attention of every critic copy.
+
+        :param actions: joint actions ``(B, N * a)``
+        :return: Q-values ``(n_critics, B, N)`` and attention ``(n_critics, B, N, N + M)``
+        """
+        robots, regions = self.tokens(obs)
+        own_actions = actions.reshape(actions.shape[0], self.n_agents, self.agent_action_dim)
+        q, attention = self.net(robots, regions, own_actions)
+        return q.squeeze(-1), attention
+
+    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        """Q-values ``(n_critics, B, N)``."""
+        return self.forward_dair(obs, actions)[0]
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        raise NotImplementedError("a critic does not predict actions")
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
+
+
+def agent_action_dim(action_space: spaces.Space, n_agents: int) -> int:
+    """Per-agent action width ``a`` of a joint ``Box(N * a)`` action space, with a clear error otherwise."""
+    if not isinstance(action_space, spaces.Box) or len(action_space.shape) != 1:
+        raise ValueError(f"DAIR needs a flat Box joint action space, got {action_space}")
+    if action_space.shape[0] % n_agents != 0:
+        raise ValueError(f"joint action width {action_space.shape[0]} is not a multiple of the {n_agents} agents")
+    return action_space.shape[0] // n_agents
+
+
+class DairPolicy(SACPolicy):
+    """Entity-attention policy of DAIR (paper section 4.1): per-agent actors and twin critics ``Q_i(s, a_i)``.
+
+    Train it with :class:`sb3_dair.SAC` (stock ``stable_baselines3.SAC`` raises a ``TypeError`` on its first update).
+    ``N`` (agents) and the entity widths are read from the observation space; the networks do not depend on ``M``.
+
+    :param observation_space: Dict space following :class:`bimanual_gym.layout.EntityLayout`
+    :param action_space: joint ``Box(N * a)``; agent ``i`` owns ``[i * a, (i + 1) * a)``
+    :param lr_schedule: learning rate schedule
+    :param embed_dim: width of the entity encodings ``f_ij`` (paper: 512)
+    :param attention_dim: width ``d_q`` of queries and keys (default: ``embed_dim``)
+    :param head_dim: hidden width of the output MLP ``h_i`` (default: ``embed_dim``)
+    :param share_encoders: share the entity encoders and ``W_q``/``W_k`` across agents (``g_i``/``h_i`` never shared)
+    :param activation_fn: activation class
+    :param n_critics: number of twin critics
+    :param optimizer_class: optimizer class
+    :param optimizer_kwargs: optimizer keyword arguments, e.g. ``dict(fused=True)``
+    :param features_extractor_class: token extractor (default :class:`EntityExtractor`)
+    :param features_extractor_kwargs: its keyword arguments
+    :param normalize_images: unused (SB3 interface)
+    :param use_sde: not supported, must be ``False``
+    """
+
+    actor: DairActor
+    critic: DairCritic
+    critic_target: DairCritic
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        embed_dim: int = 512,
+        attention_dim: int | None = None,
+        head_dim: int | None = None,
+        share_encoders: bool = False,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        n_critics: int = 2,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        features_extractor_class: type[BaseFeaturesExtractor] = EntityExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        use_sde: bool = False,
+    ) -> None:
+        if use_sde:
+            raise ValueError("DairPolicy does not support gSDE (use_sde=True)")
+        if optimizer_kwargs is None:
+            optimizer_kwargs = {}
+        # Skip SACPolicy.__init__ (MLP net_arch); SACPolicy._build then calls our make_actor / make_critic.
+        BasePolicy.__init__(
+            self,
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            squash_output=True,
+            normalize_images=normalize_images,
+        )
+        self.layout = EntityLayout.from_space(observation_space)
+        agent_action_dim(action_space, self.layout.n_robots)
+        self.net_kwargs = dict(
+            embed_dim=embed_dim,
+            attention_dim=attention_dim,
+            head_dim=head_dim,
+            share_encoders=share_encoders,
+            activation_fn=activation_fn,
+        )
+        base = dict(observation_space=observation_space, action_space=action_space, net_kwargs=self.net_kwargs)
+        self.actor_kwargs = dict(base, normalize_images=normalize_images)
+        self.critic_kwargs = dict(base, normalize_images=normalize_images, n_critics=n_critics)
+        self.n_critics = n_critics
+        self.share_features_extractor = False  # the extractor has no parameters
+        self._build(lr_schedule)
+
+    @property
+    def n_agents(self) -> int:
+        return self.layout.n_robots
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> DairActor:
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return DairActor(**actor_kwargs).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> DairCritic:
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return DairCritic(**critic_kwargs).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = BasePolicy._get_constructor_parameters(self)
+        data.update(
+            lr_schedule=self._dummy_schedule,
+            n_critics=self.n_critics,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            features_extractor_class=self.features_extractor_class,
+            features_extractor_kwargs=self.features_extractor_kwargs,
+            **self.net_kwargs,
+        )
+        return data
+
+    def reset_noise(self, batch_size: int = 1) -> None:
+        raise ValueError("DairPolicy does not support gSDE")
+
+    @th.no_grad()
+    def get_attention(
+        self,
+        observation: dict[str, np.ndarray] | dict[str, th.Tensor],
+        network: str = "actor",
+        actions: np.ndarray | th.Tensor | None = None,
+    ) -> np.ndarray:
+        """Attention probabilities ``alpha`` of the actor or of the critics for a batch of observations.
+
+        :param observation: a (batched or single) observation dict
+        :param network: ``"actor"``, or ``"critic"`` (every twin critic)
+        :param actions: joint actions for the critic's own encoders, in ``[-1, 1]`` (default: the actor's deterministic
+            actions)
+        :return: ``(B, N, N + M)`` for the actor, ``(n_critics, B, N, N + M)`` for the critic; column ``j`` is entity
+            ``j`` (robots first, then regions in observation order); every row sums to 1
+        """
+        obs, _ = self.obs_to_tensor(observation)
+        if network == "actor":
+            return self.actor.forward_dair(obs, deterministic=True)[2].cpu().numpy()
+        if network != "critic":
+            raise ValueError(f"network must be 'actor' or 'critic', got {network!r}")
+        if actions is None:
+            actions_t = self.actor(obs, deterministic=True)
+        else:
+            actions_t = th.as_tensor(np.asarray(actions), dtype=th.float32, device=self.device)
+            actions_t = actions_t.reshape(-1, self.action_space.shape[0])
+        return self.critic.forward_dair(obs, actions_t)[1].cpu().numpy()

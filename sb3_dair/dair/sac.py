@@ -1,0 +1,197 @@
+"""DAIR SAC: multi-agent soft actor-critic with the disentangled-attention regulariser (paper sections 3.1 and 4.2)."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import stable_baselines3 as sb3
+import torch as th
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import polyak_update
+from torch import nn
+
+from sb3_dair.dair.networks import dair_penalty
+from sb3_dair.dair.policies import DairPolicy
+
+SelfSAC = TypeVar("SelfSAC", bound="SAC")
+
+
+@contextlib.contextmanager
+def frozen(module: nn.Module) -> Iterator[None]:
+    """Disable weight gradients of ``module`` (inputs still get gradients), restoring the flags afterwards."""
+    params = [p for p in module.parameters() if p.requires_grad]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in params:
+            p.requires_grad_(True)
+
+
+class SAC(sb3.SAC):
+    """Soft Actor-Critic for ``N`` cooperating agents with Disentangled Attention Intrinsic Regularization (DAIR).
+
+    Paper: "DAIR: Disentangled Attention Intrinsic Regularization for Safe and Efficient Bimanual Manipulation"
+    (ICLR 2022). Every agent ``i`` has its own squashed-Gaussian actor over its slice of the joint action, twin critics
+    ``Q_i(s, a_i)`` and a learnable temperature (target entropy ``-dim(a_i)``); all agents share the env reward. The
+    actor and critic losses each add ``dair_coef * sum_{j != i} <alpha_i, alpha_j>^2`` (batch mean), computed from the
+    attention of the network being trained. ``dair_coef=0`` is the paper's "Attention" baseline.
+
+    All arguments of :class:`stable_baselines3.SAC` are accepted (forwarded as keyword arguments); the defaults below
+    follow the paper. ``policy`` must be :class:`~sb3_dair.DairPolicy` (or its alias ``"DairPolicy"``).
+
+    :param policy: ``DairPolicy`` or ``"DairPolicy"``
+    :param env: the environment (an env id, a gymnasium env or a VecEnv) with the bimanual_gym entity observations
+    :param learning_rate: Adam learning rate of actor, critics and temperatures (paper: 1e-4)
+    :param buffer_size: replay buffer size (paper: 1e6)
+    :param batch_size: minibatch size (paper: 512)
+    :param gamma: discount factor (paper: 0.98)
+    :param dair_coef: weight ``lambda`` of the DAIR term in actor and critic losses (paper: 0.05)
+    :param ent_coef: ``"auto"``/``"auto_<init>"`` (one learned temperature per agent) or a float (fixed, all agents)
+    :param target_entropy: ``"auto"`` (``-dim(a_i)`` per agent) or a float used for every agent
+    :param kwargs: any other argument of :class:`stable_baselines3.SAC`
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"DairPolicy": DairPolicy}
+    policy: DairPolicy
+
+    def __init__(
+        self,
+        policy: str | type[DairPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-4,
+        buffer_size: int = 1_000_000,
+        batch_size: int = 512,
+        gamma: float = 0.98,
+        dair_coef: float = 0.05,
+        ent_coef: str | float = "auto",
+        target_entropy: str | float = "auto",
+        **kwargs: Any,
+    ) -> None:
+        if kwargs.get("use_sde"):
+            raise ValueError("sb3_dair.SAC does not support gSDE (use_sde=True)")
+        self.dair_coef = float(dair_coef)
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            batch_size=batch_size,
+            gamma=gamma,
+            ent_coef=ent_coef,
+            target_entropy=target_entropy,
+            **kwargs,
+        )
+
+    def _setup_model(self) -> None:
+        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, DairPolicy)):
+            raise TypeError(
+                f"sb3_dair.SAC needs policy=DairPolicy (or 'DairPolicy'), got {self.policy_class}; the SAC+MLP "
+                "baseline is stock stable_baselines3.SAC('MultiInputPolicy', env)"
+            )
+        target_entropy = self.target_entropy  # SB3 overwrites it with the joint -dim(A); keep the user's value
+        super()._setup_model()
+        self.target_entropy = target_entropy
+        n_agents, action_dim = self.policy.n_agents, self.policy.actor.agent_action_dim
+        per_agent = -float(action_dim) if target_entropy == "auto" else float(target_entropy)
+        self.target_entropies = th.full((n_agents,), per_agent, device=self.device)
+        # One temperature per agent (replaces SB3's single temperature).
+        if self.ent_coef_optimizer is not None:
+            init_value = float(self.ent_coef.split("_")[1]) if "_" in self.ent_coef else 1.0  # type: ignore[union-attr]
+            self.log_ent_coef = th.log(th.full((n_agents,), init_value, device=self.device)).requires_grad_(True)
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
+        else:
+            self.ent_coef_tensor = th.full((n_agents,), float(self.ent_coef), device=self.device)
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers += [self.ent_coef_optimizer]
+        self._update_learning_rate(optimizers)
+
+        n_agents = self.policy.n_agents
+        logs: dict[str, list[np.ndarray]] = {
+            k: [] for k in ("ent_coef", "ent_coef_loss", "actor_loss", "critic_loss", "dair_actor", "dair_critic")
+        }
+
+        for gradient_step in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+            obs, next_obs = replay_data.observations, replay_data.next_observations
+
+            # Actor pass: per-agent actions, log-probabilities (B, N) and attention (B, N, E)
+            actions_pi, log_prob, actor_attention = self.actor.forward_dair(obs)
+
+            # Per-agent temperatures (paper eq. 2)
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef = th.exp(self.log_ent_coef.detach())
+                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropies).detach()).mean(0)
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.sum().backward()
+                self.ent_coef_optimizer.step()
+                logs["ent_coef_loss"].append(ent_coef_loss.detach().cpu().numpy())
+            else:
+                ent_coef = self.ent_coef_tensor
+            logs["ent_coef"].append(ent_coef.cpu().numpy())
+
+            # Soft Bellman targets per agent with the shared reward (paper eqs. 3-4)
+            with th.no_grad():
+                next_actions, next_log_prob, _ = self.actor.forward_dair(next_obs)
+                next_q = self.critic_target(next_obs, next_actions).min(dim=0).values  # (B, N)
+                next_q = next_q - ent_coef * next_log_prob
+                target_q = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
+
+            # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
+            current_q, critic_attention = self.critic.forward_dair(obs, replay_data.actions)  # (K, B, N), (K, B, N, E)
+            critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
+            dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
+            critic_loss = critic_losses.sum() + self.dair_coef * dair_critic.sum()
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+
+            # Actor loss + DAIR on the actor's attention (paper eqs. 1 and 7, left); no critic weight gradients
+            with frozen(self.critic):
+                min_q_pi = self.critic(obs, actions_pi).min(dim=0).values  # (B, N)
+            actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
+            dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
+            actor_loss = actor_losses.sum() + self.dair_coef * dair_actor.sum()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+
+            for key, value in (
+                ("actor_loss", actor_losses),
+                ("critic_loss", critic_losses),
+                ("dair_actor", dair_actor),
+                ("dair_critic", dair_critic / self.critic.n_critics),
+            ):
+                logs[key].append(value.detach().cpu().numpy())
+
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        for key, values in logs.items():
+            if not values:
+                continue
+            per_agent = np.mean(values, axis=0)
+            total = per_agent.mean() if key == "ent_coef" else per_agent.sum()
+            self.logger.record(f"train/{key}", float(total))
+            for i in range(n_agents):
+                self.logger.record(f"train/{key}_{i}", float(per_agent[i]))
+
+    def get_attention(self, observation: dict[str, np.ndarray], network: str = "actor") -> np.ndarray:
+        """Attention probabilities ``(B, N, N + M)`` of the actor (see :meth:`DairPolicy.get_attention`)."""
+        return self.policy.get_attention(observation, network=network)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "target_entropies"]
