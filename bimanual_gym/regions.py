@@ -93,8 +93,9 @@ class PlanarDisc(Region):
 
     goal_dim = 2
     state_dim = 2
-    # Viscous drag standing in for table friction: a pushed disc coasts ~2 cm after contact is lost.
-    damping = 5.0
+    # Viscous drag standing in for table friction: time constant mass / damping = 25 ms, so a disc pushed at full
+    # speed (1.25 m/s) coasts about 3 cm once contact is lost.
+    damping = 20.0
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], radius: float, height: float) -> None:
         super().__init__(name, rgba)

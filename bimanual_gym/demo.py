@@ -1,0 +1,58 @@
+"""Scripted rollouts of a task: a picture of the scene and the paper's metrics.
+
+python -m bimanual_gym.demo --env BimanualRearrange-v0 --n-objects 2 --episodes 5 --image outputs/scene.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import bimanual_gym
+from bimanual_gym.metrics import episode_metrics, summarize
+from bimanual_gym.scripted import make_controller
+
+
+def run(env_id: str, n_objects: int, episodes: int, seed: int, image: Path | None) -> dict:
+    env = gym.make(env_id, n_objects=n_objects, render_mode="rgb_array" if image else None)
+    results = []
+    for episode in tqdm(range(episodes), desc=f"{env_id} scripted"):
+        observation, _ = env.reset(seed=seed + episode)
+        controller = make_controller(env.unwrapped, observation)
+        infos, truncated = [], False
+        while not truncated:
+            observation, _, _, truncated, info = env.step(controller(observation))
+            infos.append(info)
+        results.append(episode_metrics(infos))
+        if image is not None and episode == 0:
+            import imageio.v3 as iio
+
+            image.parent.mkdir(parents=True, exist_ok=True)
+            iio.imwrite(image, env.render())
+    env.close()
+    return summarize(results)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="BimanualRearrange-v0", choices=bimanual_gym.ENV_IDS)
+    parser.add_argument("--n-objects", type=int, default=2)
+    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--image", type=Path, default=None, help="PNG of the final scene of the first episode")
+    args = parser.parse_args(argv)
+    summary = run(args.env, args.n_objects, args.episodes, args.seed, args.image)
+    print(json.dumps({"env": args.env, "n_objects": args.n_objects, **{k: _round(v) for k, v in summary.items()}}))
+
+
+def _round(value):
+    return round(value, 4) if isinstance(value, float) and np.isfinite(value) else value
+
+
+if __name__ == "__main__":
+    main()

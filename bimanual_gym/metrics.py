@@ -1,0 +1,73 @@
+"""The paper's efficiency and safety criteria (section 3.2), computed from the per-step ``info`` of an episode.
+
+- Domination rate: each robot's manipulating steps (steps with ``info["interacting"][i]``) over all robots' manipulating
+  steps; the maximum over robots. An episode in which no robot touched anything has no domination rate: it is counted
+  in ``untouched_episodes`` and left out of the mean, never reported as 0 or 50 %.
+- Conflict rate: the share of steps whose ``gripper_distance`` is below ``conflict_distance``. Beyond the paper, the
+  share of steps with real robot-robot contact (``robots_in_contact``) is reported as ``contact_rate``.
+- Finish steps: the first step (1-based) at which ``is_success`` holds, over successful episodes only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+#: gripper-centre distance below which a step is a conflict step. The paper leaves the threshold open; 10 cm is
+#: about one Fetch gripper width, so the grippers are about to touch.
+DEFAULT_CONFLICT_DISTANCE = 0.1
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    """The criteria of one episode (``domination`` and ``finish_step`` are ``None`` when undefined)."""
+
+    success: bool
+    domination: float | None
+    conflict_rate: float
+    contact_rate: float
+    finish_step: int | None
+    length: int
+
+
+def episode_metrics(infos: Sequence[dict], conflict_distance: float = DEFAULT_CONFLICT_DISTANCE) -> EpisodeMetrics:
+    """Metrics of one episode from its step infos, in order (reset info excluded)."""
+    if len(infos) == 0:
+        raise ValueError("infos must hold at least one step")
+    if not np.isfinite(conflict_distance) or conflict_distance <= 0:
+        raise ValueError(f"conflict_distance must be a finite number > 0, got {conflict_distance!r}")
+    manipulating = np.sum([np.asarray(info["interacting"], dtype=bool) for info in infos], axis=0)
+    total = manipulating.sum()
+    successes = np.flatnonzero([bool(info["is_success"]) for info in infos])
+    return EpisodeMetrics(
+        success=bool(infos[-1]["is_success"]),
+        domination=float(manipulating.max() / total) if total > 0 else None,
+        conflict_rate=float(np.mean([info["gripper_distance"] < conflict_distance for info in infos])),
+        contact_rate=float(np.mean([bool(info["robots_in_contact"]) for info in infos])),
+        finish_step=int(successes[0]) + 1 if len(successes) else None,
+        length=len(infos),
+    )
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    return (float(np.mean(values)), float(np.std(values))) if values else (float("nan"), float("nan"))
+
+
+def summarize(episodes: Iterable[EpisodeMetrics]) -> dict[str, float | int]:
+    """Mean and standard deviation of every criterion over episodes (NaN where no episode defines it)."""
+    episodes = list(episodes)
+    summary: dict[str, float | int] = {"episodes": len(episodes)}
+    dominations = [e.domination for e in episodes if e.domination is not None]
+    finishes = [float(e.finish_step) for e in episodes if e.success and e.finish_step is not None]
+    for name, values in (
+        ("success_rate", [float(e.success) for e in episodes]),
+        ("domination_rate", dominations),
+        ("conflict_rate", [e.conflict_rate for e in episodes]),
+        ("contact_rate", [e.contact_rate for e in episodes]),
+        ("finish_steps", finishes),
+    ):
+        summary[name], summary[f"{name}_std"] = _mean_std(values)
+    summary["untouched_episodes"] = len(episodes) - len(dominations)
+    return summary

@@ -1,0 +1,88 @@
+"""A scripted two-point pushing controller for the mass-point tasks (tests, demos and sanity checks)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bimanual_gym.env import BimanualEnv
+
+
+class PushController:
+    """Each point pushes its own discs, one after another, straight to their goals.
+
+    For a disc at ``d`` with goal ``g`` the point first goes to the push position behind the disc, ``d - u * r``
+    with ``u`` the unit vector from ``d`` to ``g`` (passing beside the disc when it starts in front of it), then
+    drives towards the point behind the goal; it re-approaches whenever it slips off the push line.
+
+    :param env: the (unwrapped) mass-point env
+    :param queues: disc indices per point, pushed in order
+    :param gain: proportional gain from position error to action
+    """
+
+    #: slower while pushing, so that a disc does not coast past its goal
+    push_gain = 8.0
+
+    def __init__(self, env: BimanualEnv, queues: list[list[int]], gain: float = 20.0) -> None:
+        self.env, self.queues, self.gain = env, [list(q) for q in queues], gain
+        self.pushing = [False] * len(queues)
+        self.current: list[int | None] = [None] * len(queues)
+        self.done_distance = 0.4 * env.distance_threshold
+        scene = env.scene
+        self.contact = scene.disc_radius + scene.point_radius
+
+    @classmethod
+    def split_by_side(cls, env: BimanualEnv, observation: dict) -> PushController:
+        """The half of the discs nearer robot 0's side (negative y) goes to robot 0, nearest first."""
+        starts = observation["achieved_goal"].reshape(-1, 2)
+        order = [int(i) for i in np.argsort(starts[:, 1])]
+        half = (len(order) + 1) // 2
+        return cls(env, [order[:half], order[half:][::-1]])
+
+    def __call__(self, observation: dict) -> np.ndarray:
+        discs = observation["achieved_goal"].reshape(-1, 2)
+        goals = observation["desired_goal"].reshape(-1, 2)
+        action = np.zeros(self.env.action_space.shape)
+        for agent, robot in enumerate(self.env.robots):
+            point = robot.end_effector_position()[:2]
+            # Work on the first own disc off its goal (one knocked away later is pushed back); when none is left,
+            # help with the other point's last open disc.
+            open_discs = [i for i in self.queues[agent] if np.linalg.norm(discs[i] - goals[i]) > self.done_distance]
+            if not open_discs:
+                others = [i for q in self.queues for i in q if i not in self.queues[agent]]
+                open_discs = [
+                    i for i in reversed(others)
+                    if np.linalg.norm(discs[i] - goals[i]) > self.done_distance and i != self.current[1 - agent]
+                ]  # fmt: skip
+            current = self.current[agent]
+            if current is not None and np.linalg.norm(discs[current] - goals[current]) > self.done_distance:
+                open_discs = [current]  # finish the disc in hand before switching
+            if not open_discs:
+                target = point  # stay put: driving home could knock finished discs off their goals
+            else:
+                if open_discs[0] != self.current[agent]:
+                    self.current[agent], self.pushing[agent] = open_discs[0], False
+                target = self._target(agent, point, discs[open_discs[0]], goals[open_discs[0]])
+            gain = self.push_gain if self.pushing[agent] else self.gain
+            action[2 * agent : 2 * agent + 2] = np.clip((target - point) * gain, -1.0, 1.0)
+        return action
+
+    def _target(self, agent: int, point: np.ndarray, disc: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        direction = (goal - disc) / max(np.linalg.norm(goal - disc), 1e-9)
+        behind = disc - direction * (self.contact + 0.005)
+        off_line = np.linalg.norm(point - behind)
+        if self.pushing[agent]:
+            if off_line > 0.03:
+                self.pushing[agent] = False
+            else:
+                return goal - direction * self.contact
+        if off_line < 0.01:
+            self.pushing[agent] = True
+            return behind
+        relative = point - disc
+        in_front = relative @ direction > -0.5 * self.contact
+        if in_front and np.linalg.norm(relative) < 2.5 * self.contact:
+            # Go around the disc on the side the point already is, instead of pushing it the wrong way.
+            side = np.array([-direction[1], direction[0]])
+            side = side if relative @ side >= 0 else -side
+            return disc + side * 1.8 * self.contact - direction * self.contact
+        return behind
