@@ -84,7 +84,7 @@ class PickPlaceController:
         if phase in ("lift", "carry", "place") and close(obj - grip) > 0.04:  # dropped: start again
             phase = "approach"
         if phase == "approach":
-            target, finger = obj + [0, 0, self.lift], OPEN
+            target, finger = obj + np.array([0.0, 0.0, self.lift]), OPEN
             if close(target - grip) < 2 * self.tolerance:
                 phase, self.timer[arm] = "descend", 0
         elif phase == "descend":
@@ -122,7 +122,7 @@ class PickPlaceController:
             if self.timer[arm] >= 3:
                 phase = "retreat"
         else:  # retreat
-            target, finger = goal + [0, 0, 2 * self.lift], OPEN
+            target, finger = goal + np.array([0.0, 0.0, 2 * self.lift]), OPEN
             if grip[2] > goal[2] + 1.5 * self.lift:
                 queue.pop(0)
                 phase = "approach"
