@@ -1,0 +1,208 @@
+"""Every registered bimanual_gym task against the Gymnasium, SB3 and HER contracts."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import bimanual_gym
+from bimanual_gym import ENV_IDS, EntityLayout
+
+CASES = [(env_id, n) for env_id in ENV_IDS for n in (1, 3)]
+
+
+def make(env_id, n_objects, **kwargs):
+    return gym.make(env_id, n_objects=n_objects, **kwargs)
+
+
+def rollout(env, seed, steps):
+    observation, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [observation]
+    for _ in range(steps):
+        observation, reward, _, _, info = env.step(env.action_space.sample())
+        trace.append((observation, reward, info))
+    return trace
+
+
+def test_ids_registered():
+    assert set(ENV_IDS) >= {"BimanualRearrange-v0", "BimanualStackTower-v0", "BimanualPointRearrange-v0"}
+    assert gym.make("bimanual_gym:BimanualPointRearrange-v0").unwrapped.layout.n_robots == 2
+
+
+@pytest.mark.parametrize(("env_id", "n_objects"), CASES)
+def test_check_env(env_id, n_objects):
+    env = make(env_id, n_objects)
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=False)
+
+
+@pytest.mark.parametrize(("env_id", "n_objects"), CASES)
+def test_entity_layout_and_spaces(env_id, n_objects):
+    env = make(env_id, n_objects)
+    layout = EntityLayout.from_space(env.observation_space)
+    assert layout.n_robots == 2 and layout.n_regions == n_objects
+    per_arm = 2 if "Point" in env_id else 4
+    assert env.action_space.shape == (2 * per_arm,)
+    assert env.action_space.low.min() == -1 and env.action_space.high.max() == 1
+    observation, _ = env.reset(seed=0)
+    assert env.observation_space.contains(observation)
+    tokens = layout.region_tokens(observation)
+    assert tokens.shape == (n_objects, layout.region_dim)
+    np.testing.assert_array_equal(tokens[:, -layout.goal_dim :].ravel(), observation["desired_goal"])
+
+
+@pytest.mark.parametrize(("env_id", "n_objects"), CASES)
+def test_random_rollout_finite_and_length(env_id, n_objects):
+    env = make(env_id, n_objects)
+    observation, _ = env.reset(seed=1)
+    steps, truncated = 0, False
+    while not truncated:
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        assert not terminated
+        assert all(np.all(np.isfinite(v)) for v in observation.values()) and np.isfinite(reward)
+    assert steps == 50 * n_objects
+    assert set(info) >= {"is_success", "goal_reached", "interacting", "gripper_distance", "grippers_in_contact"}
+    assert info["gripper_region_contact"].shape == (2, n_objects)
+
+
+@pytest.mark.parametrize(("env_id", "n_objects"), CASES)
+def test_seed_determinism(env_id, n_objects):
+    first, second = rollout(make(env_id, n_objects), 3, 20), rollout(make(env_id, n_objects), 3, 20)
+    other = rollout(make(env_id, n_objects), 4, 20)
+    for key in first[0]:
+        np.testing.assert_array_equal(first[0][key], second[0][key])
+    for (obs_a, reward_a, _), (obs_b, reward_b, _) in zip(first[1:], second[1:], strict=True):
+        assert reward_a == reward_b
+        for key in obs_a:
+            np.testing.assert_array_equal(obs_a[key], obs_b[key])
+    assert not np.array_equal(first[0]["desired_goal"], other[0]["desired_goal"])
+
+
+@pytest.mark.parametrize("reward_type", ["sparse", "informative", "dense"])
+@pytest.mark.parametrize(("env_id", "n_objects"), CASES)
+def test_batch_compute_reward_equals_step_reward(env_id, n_objects, reward_type):
+    env = make(env_id, n_objects, reward_type=reward_type, collision_penalty=0.5)
+    trace = rollout(env, 0, 30)
+    achieved = np.stack([obs["achieved_goal"] for obs, _, _ in trace[1:]])
+    desired = np.stack([obs["desired_goal"] for obs, _, _ in trace[1:]])
+    infos = np.array([info for _, _, info in trace[1:]], dtype=object)
+    rewards = np.array([reward for _, reward, _ in trace[1:]])
+    batch = env.unwrapped.compute_reward(achieved, desired, infos)
+    assert batch.shape == (len(trace) - 1,)
+    np.testing.assert_allclose(batch, rewards)
+    # relabelled goals: the reward follows the goals it is given
+    relabelled = env.unwrapped.compute_reward(achieved, achieved, infos)
+    top = {"sparse": 1.0, "informative": float(n_objects), "dense": 0.0}[reward_type]
+    np.testing.assert_allclose(relabelled, top - 0.5 * np.array([i["grippers_in_contact"] for i in infos]))
+
+
+def test_reward_values_follow_the_paper():
+    env = make("BimanualPointRearrange-v0", 2, reward_type="informative").unwrapped
+    goal = np.array([0.0, 0.0, 0.2, 0.2])
+    one_reached = np.array([0.01, 0.0, 0.5, 0.5])
+    assert env.compute_reward(one_reached, goal, {}) == 1.0
+    assert env.compute_reward(goal, goal, {}) == 2.0
+    sparse = make("BimanualPointRearrange-v0", 2).unwrapped
+    assert sparse.compute_reward(one_reached, goal, {}) == 0.0 and sparse.compute_reward(goal, goal, {}) == 1.0
+
+
+def test_collision_penalty_needs_info():
+    env = make("BimanualPointRearrange-v0", 1, collision_penalty=1.0).unwrapped
+    empty_infos = np.array([{}, {}], dtype=object)  # what HerReplayBuffer passes without copy_info_dict
+    with pytest.raises(ValueError, match="copy_info_dict=True"):
+        env.compute_reward(np.zeros((2, 2)), np.zeros((2, 2)), empty_infos)
+    assert np.all(make("BimanualPointRearrange-v0", 1).unwrapped.compute_reward(
+        np.zeros((2, 2)), np.zeros((2, 2)), empty_infos) == 1.0)  # fmt: skip
+
+
+def test_her_replay_buffer_with_collision_penalty():
+    from stable_baselines3 import SAC, HerReplayBuffer
+
+    env = make("BimanualPointRearrange-v0", 1, collision_penalty=1.0)
+    kwargs = dict(replay_buffer_class=HerReplayBuffer, learning_starts=40, batch_size=16, train_freq=20,
+                  policy_kwargs=dict(net_arch=[16]))  # fmt: skip
+    with pytest.raises(ValueError, match="copy_info_dict"):
+        SAC("MultiInputPolicy", env, replay_buffer_kwargs=dict(n_sampled_goal=4), **kwargs).learn(120)
+    SAC("MultiInputPolicy", env, replay_buffer_kwargs=dict(copy_info_dict=True), **kwargs).learn(120)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(reward_type="shaped"), "reward_type must be one of"),
+        (dict(n_objects=0), "n_objects must be an integer >= 1"),
+        (dict(n_objects=2.5), "n_objects must be an integer"),
+        (dict(collision_penalty=-1.0), "collision_penalty"),
+        (dict(distance_threshold=0.0), "distance_threshold"),
+        (dict(max_episode_steps=0), "max_episode_steps"),
+        (dict(render_mode="window"), "render_mode"),
+        (dict(scene_kwargs=dict(object_radius=-0.1)), "object_radius"),
+    ],
+)
+def test_bad_arguments_raise_clear_errors(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("BimanualPointRearrange-v0", **kwargs)
+
+
+def test_stack_tower_arguments():
+    with pytest.raises(ValueError, match="n_towers must be <= n_objects"):
+        gym.make("BimanualStackTower-v0", n_objects=1, n_towers=2)
+    with pytest.raises(ValueError, match="goal_height_range"):
+        gym.make("BimanualStackTower-v0", goal_height_range=(0.3, 0.1))
+
+
+@pytest.mark.parametrize("action", [np.zeros(3), np.full(4, np.nan), np.array([0, 0, np.inf, 0])])
+def test_bad_actions_raise(action):
+    env = make("BimanualPointRearrange-v0", 1)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must"):
+        env.unwrapped.step(action)
+
+
+def test_stack_tower_goals_form_towers():
+    env = make("BimanualStackTower-v0", 4, n_towers=2).unwrapped
+    env.reset(seed=0)
+    goals = env.task.goals
+    half = env.scene.block_half_size
+    for tower in (0, 1):
+        column = goals[tower::2]
+        np.testing.assert_allclose(column[:, :2], column[:1, :2].repeat(len(column), 0))
+        np.testing.assert_allclose(np.diff(column[:, 2]), 2 * half)
+    assert np.linalg.norm(goals[0, :2] - goals[1, :2]) > 2 * half
+    single = make("BimanualStackTower-v0", 1).unwrapped
+    heights = [single.reset(seed=s)[0]["desired_goal"][2] - single.scene.resting_height() for s in range(20)]
+    assert min(heights) >= 0.0 and max(heights) <= 0.3 and max(heights) - min(heights) > 0.05
+
+
+def test_reset_sampling_follows_the_appendix():
+    env = make("BimanualRearrange-v0", 8).unwrapped
+    for seed in range(5):
+        observation, _ = env.reset(seed=seed)
+        objects = observation["achieved_goal"].reshape(-1, 3)
+        goals = observation["desired_goal"].reshape(-1, 3)
+        for points in (objects, goals):
+            assert np.all(np.linalg.norm(points[:, :2], axis=1) <= 0.2 + 1e-6)
+            gaps = np.linalg.norm(points[:, None, :2] - points[None, :, :2], axis=-1) + np.eye(len(points))
+            assert gaps.min() >= env.scene.min_object_separation - 1e-6
+        for index, robot in enumerate(env.robots):
+            grip = robot.end_effector_position()
+            centre = env.scene.gripper_start_centre(index)
+            assert np.all(np.abs(grip[:2] - centre[:2]) <= 0.2 + 0.01), grip
+            assert abs(grip[2] - centre[2]) < 0.01
+
+
+def test_render_rgb_array():
+    env = make("BimanualPointRearrange-v0", 2, render_mode="rgb_array", width=96, height=64)
+    env.reset(seed=0)
+    frame = env.render()
+    env.close()
+    assert frame.shape == (64, 96, 3) and frame.dtype == np.uint8 and frame.std() > 0
+
+
+def test_layout_rejects_foreign_spaces():
+    with pytest.raises(ValueError, match="exactly the keys"):
+        EntityLayout.from_space(gym.spaces.Box(-1, 1, (3,)))
+    assert bimanual_gym.OBSERVATION_KEYS == ("robots", "regions", "achieved_goal", "desired_goal")

@@ -1,0 +1,61 @@
+"""The paper's criteria (section 3.2) on hand-made episode traces."""
+
+import numpy as np
+import pytest
+
+from bimanual_gym.metrics import episode_metrics, summarize
+
+
+def trace(interacting, distances=None, success=None, contact=None):
+    n = len(interacting)
+    distances = distances if distances is not None else [1.0] * n
+    success = success if success is not None else [False] * n
+    contact = contact if contact is not None else [False] * n
+    return [
+        {"interacting": np.array(i), "gripper_distance": d, "is_success": float(s), "robots_in_contact": c}
+        for i, d, s, c in zip(interacting, distances, success, contact, strict=True)
+    ]
+
+
+def test_one_arm_episode_is_fully_dominated():
+    assert episode_metrics(trace([[True, False]] * 4 + [[False, False]] * 2)).domination == 1.0
+
+
+def test_even_split_is_half():
+    assert episode_metrics(trace([[True, False], [False, True], [True, True], [False, False]])).domination == 0.5
+
+
+def test_uneven_split():
+    assert episode_metrics(trace([[True, False]] * 3 + [[False, True]])).domination == 0.75
+
+
+def test_untouched_episodes_are_reported_separately():
+    untouched = episode_metrics(trace([[False, False]] * 5))
+    assert untouched.domination is None
+    summary = summarize([untouched, episode_metrics(trace([[True, False]]))])
+    assert summary["untouched_episodes"] == 1 and summary["domination_rate"] == 1.0
+    assert np.isnan(summarize([untouched])["domination_rate"])
+
+
+def test_conflict_and_contact_rates():
+    metrics = episode_metrics(
+        trace([[False, False]] * 4, distances=[0.05, 0.2, 0.09, 0.3], contact=[True, False, False, False])
+    )
+    assert metrics.conflict_rate == 0.5 and metrics.contact_rate == 0.25
+    assert episode_metrics(trace([[False, False]] * 4, distances=[0.05, 0.2, 0.09, 0.3]), 0.06).conflict_rate == 0.25
+
+
+def test_finish_steps_only_over_successful_episodes():
+    solved = episode_metrics(trace([[True, False]] * 5, success=[False, False, True, True, True]))
+    assert solved.success and solved.finish_step == 3
+    failed = episode_metrics(trace([[True, False]] * 5, success=[False, True, False, False, False]))
+    assert not failed.success
+    summary = summarize([solved, failed])
+    assert summary["finish_steps"] == 3.0 and summary["success_rate"] == 0.5
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="at least one step"):
+        episode_metrics([])
+    with pytest.raises(ValueError, match="conflict_distance"):
+        episode_metrics(trace([[True, True]]), conflict_distance=0)
