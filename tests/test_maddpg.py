@@ -13,7 +13,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 from bimanual_gym.layout import EntityLayout
 from sb3_dair.maddpg import MADDPG
-from sb3_dair.maddpg.policies import MultiAgentActor
+from sb3_dair.maddpg.policies import MultiAgentActor, MultiInputPolicy
 
 TINY = dict(net_arch=[16, 16])
 
@@ -173,6 +173,13 @@ def test_save_load_round_trip(tmp_path):
     for obs, action in zip(observations, expected, strict=True):
         np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], action)
     loaded.learn(30, reset_num_timesteps=False)
+    # Without an env, and the policy alone
+    no_env = MADDPG.load(tmp_path / "maddpg", device="cpu")
+    np.testing.assert_array_equal(no_env.predict(observations[0], deterministic=True)[0], expected[0])
+    model.policy.save(tmp_path / "policy")
+    policy = MultiInputPolicy.load(tmp_path / "policy", device="cpu")
+    assert policy.n_agents == 2
+    np.testing.assert_array_equal(policy.predict(observations[0], deterministic=True)[0], expected[0])
 
 
 def test_her_multi_env_smoke():

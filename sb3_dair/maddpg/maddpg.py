@@ -113,7 +113,7 @@ class MADDPG(TD3):
         self.n_agents = n_agents
         self.other_actions = other_actions
         self.exploration_noise_std = exploration_noise_std
-        if self.action_noise is None and exploration_noise_std > 0 and self.action_space is not None:
+        if self.action_noise is None and exploration_noise_std > 0 and getattr(self, "action_space", None) is not None:
             action_dim = get_action_dim(self.action_space)
             self.action_noise = NormalActionNoise(np.zeros(action_dim), exploration_noise_std * np.ones(action_dim))
         if _init_setup_model:
