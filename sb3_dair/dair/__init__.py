@@ -2,6 +2,20 @@
 
 from sb3_dair.dair.networks import EntityAttentionNet, dair_penalty
 from sb3_dair.dair.policies import DairActor, DairCritic, DairPolicy, EntityExtractor
+from sb3_dair.dair.presets import cpu_preset, paper_preset
 from sb3_dair.dair.sac import SAC
+from sb3_dair.dair.transfer import check_transferable, transfer
 
-__all__ = ["SAC", "DairActor", "DairCritic", "DairPolicy", "EntityAttentionNet", "EntityExtractor", "dair_penalty"]
+__all__ = [
+    "SAC",
+    "DairActor",
+    "DairCritic",
+    "DairPolicy",
+    "EntityAttentionNet",
+    "EntityExtractor",
+    "check_transferable",
+    "cpu_preset",
+    "dair_penalty",
+    "paper_preset",
+    "transfer",
+]

@@ -88,6 +88,14 @@ class SAC(sb3.SAC):
             **kwargs,
         )
 
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        if policy_name not in self.policy_aliases:
+            raise TypeError(
+                f"sb3_dair.SAC needs policy=DairPolicy (or 'DairPolicy'), got {policy_name!r}; the SAC+MLP baseline "
+                "is stock stable_baselines3.SAC('MultiInputPolicy', env)"
+            )
+        return self.policy_aliases[policy_name]
+
     def _setup_model(self) -> None:
         if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, DairPolicy)):
             raise TypeError(
@@ -188,6 +196,14 @@ class SAC(sb3.SAC):
             self.logger.record(f"train/{key}", float(total))
             for i in range(n_agents):
                 self.logger.record(f"train/{key}_{i}", float(per_agent[i]))
+
+    @classmethod
+    def load_transfer(cls, path: str, env: GymEnv | str, device: str = "auto", **kwargs: Any) -> SAC:
+        """Load a model saved with ``M`` objects onto the same task with ``M'`` objects (see
+        :func:`sb3_dair.dair.transfer.transfer`); ``ValueError`` when the task layout differs."""
+        from sb3_dair.dair.transfer import transfer
+
+        return transfer(path, env, device=device, **kwargs)
 
     def get_attention(self, observation: dict[str, np.ndarray], network: str = "actor") -> np.ndarray:
         """Attention probabilities ``(B, N, N + M)`` of the actor (see :meth:`DairPolicy.get_attention`)."""
