@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from bimanual_gym.env import BimanualEnv
+from bimanual_gym.scenes.base import TableScene
 from bimanual_gym.scenes.fetch_table import FetchTableScene
 from bimanual_gym.scenes.point_table import PointTableScene
 from bimanual_gym.tasks.rearrange import Rearrange
@@ -19,8 +20,10 @@ class BimanualRearrangeEnv(BimanualEnv):
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
 
+    scene_class: type[TableScene] = FetchTableScene
+
     def __init__(self, n_objects: int = 2, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        scene = FetchTableScene(**(scene_kwargs or {}))
+        scene = self.scene_class(**(scene_kwargs or {}))
         super().__init__(scene, Rearrange(scene, n_objects), **kwargs)
 
 
@@ -46,7 +49,7 @@ class BimanualStackTowerEnv(BimanualEnv):
         super().__init__(scene, StackTower(scene, n_objects, n_towers, goal_height_range), **kwargs)
 
 
-class BimanualPointRearrangeEnv(BimanualEnv):
+class BimanualPointRearrangeEnv(BimanualRearrangeEnv):
     """Two mass points push ``n_objects`` discs to their goals on a walled plane: the CPU-cheap Rearrange.
 
     :param n_objects: number of discs
@@ -54,6 +57,4 @@ class BimanualPointRearrangeEnv(BimanualEnv):
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
 
-    def __init__(self, n_objects: int = 2, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
-        scene = PointTableScene(**(scene_kwargs or {}))
-        super().__init__(scene, Rearrange(scene, n_objects), **kwargs)
+    scene_class = PointTableScene
