@@ -248,3 +248,35 @@ def _rollout(env: gym.Env, seed: int, act) -> dict:
         obs, _, terminated, truncated, info = env.step(act(obs))
         done = terminated or truncated
     return info
+
+
+def _point_rearrange_registered() -> bool:
+    try:
+        import bimanual_gym  # noqa: F401
+    except ImportError:
+        return False
+    return "BimanualPointRearrange-v0" in gym.registry
+
+
+@pytest.mark.skipif(not _point_rearrange_registered(), reason="BimanualPointRearrange-v0 is not registered")
+def test_point_rearrange_her_smoke(tmp_path):
+    env = make_vec_env("BimanualPointRearrange-v0", n_envs=2, seed=0, env_kwargs=dict(n_objects=1))
+    model = MADDPG(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        policy_kwargs=TINY,
+        learning_starts=100,
+        batch_size=16,
+        buffer_size=1000,
+        seed=0,
+        device="cpu",
+    )
+    assert model.n_agents == env.observation_space["robots"].shape[0]
+    model.learn(200)
+    obs = env.reset()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (2, *env.action_space.shape)
+    model.save(tmp_path / "maddpg")
+    loaded = MADDPG.load(tmp_path / "maddpg", env=env, device="cpu")
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], action)
