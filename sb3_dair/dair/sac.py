@@ -205,9 +205,12 @@ class SAC(sb3.SAC):
 
         return transfer(path, env, device=device, **kwargs)
 
-    def get_attention(self, observation: dict[str, np.ndarray], network: str = "actor") -> np.ndarray:
-        """Attention probabilities ``(B, N, N + M)`` of the actor (see :meth:`DairPolicy.get_attention`)."""
-        return self.policy.get_attention(observation, network=network)
+    def get_attention(
+        self, observation: dict[str, np.ndarray], network: str = "actor", actions: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Attention probabilities ``alpha``: ``(B, N, N + M)`` for the actor, ``(n_critics, B, N, N + M)`` for the
+        critics (see :meth:`sb3_dair.DairPolicy.get_attention`)."""
+        return self.policy.get_attention(observation, network=network, actions=actions)
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "target_entropies"]
