@@ -18,6 +18,15 @@ from sb3_dair.maddpg.policies import MultiAgentActor, MultiInputPolicy
 TINY = dict(net_arch=[16, 16])
 
 
+@pytest.fixture(autouse=True, scope="module")
+def one_torch_thread():
+    """Tiny networks gain nothing from intra-op threads, which stall badly on a shared, busy machine."""
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    yield
+    th.set_num_threads(threads)
+
+
 class TwoAgentPointGoalEnv(gym.Env):
     """A tiny cooperative goal env with the bimanual_gym observation contract.
 
