@@ -26,8 +26,9 @@ class BimanualEnv(gym.Env):
 
     Per-step ``info`` (the signals of the paper's section 3.2 metrics):
 
-    - ``is_success`` (float): every region within ``distance_threshold`` of its goal
-    - ``goal_reached`` (M,) bool: per-region success
+    - ``is_success`` (float): every required region (all but helper regions such as a door) within
+      ``distance_threshold`` of its goal
+    - ``goal_reached`` (M,) bool: per-region success, helper regions included
     - ``gripper_region_contact`` (N, M) bool: robot ``i``'s gripper touches region ``m`` (MuJoCo contacts)
     - ``interacting`` (N,) bool: robot ``i`` touches any region this step
     - ``gripper_distance`` (float): distance between the two end effectors (minimum over pairs for N > 2)
@@ -123,7 +124,7 @@ class BimanualEnv(gym.Env):
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """The step reward, vectorised over leading batch dimensions (the HER contract)."""
         distances = goal_distances(achieved_goal, desired_goal, self.layout.goal_dim)
-        reward = goal_reward(distances, self.distance_threshold, self.reward_type)
+        reward = goal_reward(distances, self.distance_threshold, self.reward_type, self.task.required_regions)
         if self.collision_penalty > 0:
             reward = reward - self.collision_penalty * collisions_from_info(info, reward.shape)
         return reward
@@ -173,7 +174,7 @@ class BimanualEnv(gym.Env):
         effectors = np.stack([robot.end_effector_position() for robot in self.robots])
         pairwise = np.linalg.norm(effectors[:, None] - effectors[None], axis=-1)
         return {
-            "is_success": float(reached.all()),
+            "is_success": float(reached[self.task.required_regions].all()),
             "goal_reached": reached,
             "gripper_region_contact": touching,
             "interacting": touching.any(axis=1),

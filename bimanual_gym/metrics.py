@@ -5,7 +5,11 @@
   in ``untouched_episodes`` and left out of the mean, never reported as 0 or 50 %.
 - Conflict rate: the share of steps whose ``gripper_distance`` is below ``conflict_distance``. Beyond the paper, the
   share of steps with real robot-robot contact (``robots_in_contact``) is reported as ``contact_rate``.
-- Finish steps: the first step (1-based) at which ``is_success`` holds, over successful episodes only.
+- Finish steps: the first step (1-based) at which ``is_success`` holds, over successful episodes only (an episode is
+  successful when ``is_success`` holds at its last step). The success rate is reported beside them.
+
+:func:`summarize` averages episodes of one model; :func:`aggregate` averages several models' (seeds') summaries, as the
+paper's tables report mean +- std over seeds.
 """
 
 from __future__ import annotations
@@ -18,6 +22,9 @@ import numpy as np
 #: gripper-centre distance below which a step is a conflict step. The paper leaves the threshold open; 10 cm is
 #: about one Fetch gripper width, so the grippers are about to touch.
 DEFAULT_CONFLICT_DISTANCE = 0.1
+
+#: the criteria of a summary, in the order tables and plots show them (each has a ``<name>_std`` beside it)
+CRITERIA = ("success_rate", "domination_rate", "conflict_rate", "contact_rate", "finish_steps")
 
 
 @dataclass(frozen=True)
@@ -61,13 +68,34 @@ def summarize(episodes: Iterable[EpisodeMetrics]) -> dict[str, float | int]:
     summary: dict[str, float | int] = {"episodes": len(episodes)}
     dominations = [e.domination for e in episodes if e.domination is not None]
     finishes = [float(e.finish_step) for e in episodes if e.success and e.finish_step is not None]
-    for name, values in (
-        ("success_rate", [float(e.success) for e in episodes]),
-        ("domination_rate", dominations),
-        ("conflict_rate", [e.conflict_rate for e in episodes]),
-        ("contact_rate", [e.contact_rate for e in episodes]),
-        ("finish_steps", finishes),
-    ):
-        summary[name], summary[f"{name}_std"] = _mean_std(values)
+    values = {
+        "success_rate": [float(e.success) for e in episodes],
+        "domination_rate": dominations,
+        "conflict_rate": [e.conflict_rate for e in episodes],
+        "contact_rate": [e.contact_rate for e in episodes],
+        "finish_steps": finishes,
+    }
+    for name in CRITERIA:
+        summary[name], summary[f"{name}_std"] = _mean_std(values[name])
     summary["untouched_episodes"] = len(episodes) - len(dominations)
     return summary
+
+
+def aggregate(summaries: Sequence[dict[str, float | int]]) -> dict[str, float | int]:
+    """Mean and standard deviation *across runs* (models, seeds) of the per-run means of :func:`summarize`.
+
+    A run whose criterion is NaN (e.g. no successful episode, so no finish steps) is left out of that criterion;
+    ``<name>_runs`` counts the runs that define it. ``episodes`` and ``untouched_episodes`` are totals.
+    """
+    if len(summaries) == 0:
+        raise ValueError("summaries must hold at least one run")
+    result: dict[str, float | int] = {
+        "runs": len(summaries),
+        "episodes": int(sum(s["episodes"] for s in summaries)),
+        "untouched_episodes": int(sum(s["untouched_episodes"] for s in summaries)),
+    }
+    for name in CRITERIA:
+        defined = [float(s[name]) for s in summaries if np.isfinite(s[name])]
+        result[name], result[f"{name}_std"] = _mean_std(defined)
+        result[f"{name}_runs"] = len(defined)
+    return result

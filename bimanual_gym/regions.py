@@ -1,4 +1,10 @@
-"""Interaction regions: the manipulable entities ``s_{N+1} .. s_{N+M}`` of the paper (section 4.1)."""
+"""Interaction regions: the manipulable entities ``s_{N+1} .. s_{N+M}`` of the paper (section 4.1).
+
+A region is a reference point (a MuJoCo site) on a body: its position is the region's achieved goal, and its state is
+the body's pose and the point's velocity, the same fields for every kind of region so that the rows of the
+``regions`` observation line up. 3-D regions (Fetch scenes): orientation quaternion with ``w >= 0`` (4), linear
+velocity x dt (3), angular velocity x dt (3). Planar regions (mass-point scenes): linear velocity x dt (2).
+"""
 
 from __future__ import annotations
 
@@ -7,52 +13,59 @@ from abc import ABC, abstractmethod
 import mujoco
 import numpy as np
 
+BOX = mujoco.mjtGeom.mjGEOM_BOX
+SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
+
 
 class Region(ABC):
-    """A part of the scene that robots manipulate and that has a goal.
+    """A reference point on a body that robots manipulate and that has a goal.
 
-    :param name: body name in the compiled model
+    :param name: name of the region's site (and, for single-region bodies, of the body)
     :param rgba: colour of the object and (transparent) of its goal marker
+    :param planar: 2-D position and state (mass-point scenes)
     """
 
-    #: width of ``position()`` (and of the region's goal)
-    goal_dim: int
-    #: width of ``state()``
-    state_dim: int
-
-    def __init__(self, name: str, rgba: tuple[float, float, float, float]) -> None:
-        self.name, self.rgba = name, rgba
+    def __init__(self, name: str, rgba: tuple[float, float, float, float], planar: bool = False) -> None:
+        self.name, self.rgba, self.planar = name, rgba, planar
+        self.goal_dim = 2 if planar else 3
+        self.state_dim = 2 if planar else 10
+        self._velocity = np.zeros(6)
 
     @abstractmethod
     def attach(self, spec: mujoco.MjSpec) -> None:
-        """Add the region's body to the scene spec."""
+        """Add the region's body (with a site named ``self.name``) to the scene spec."""
+
+    @abstractmethod
+    def contact_geom_names(self) -> list[str]:
+        """Geoms whose contacts with a gripper count as manipulating this region."""
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float) -> None:
         self.model, self.data, self.control_dt = model, data, control_dt
-        self.body = model.body(self.name).id
-        self.geom_ids = np.flatnonzero(model.geom_bodyid == self.body)
+        self.site = model.site(self.name).id
+        self.body = model.site_bodyid[self.site]
+        self.geom_ids = np.array([model.geom(name).id for name in self.contact_geom_names()], dtype=int)
 
-    @abstractmethod
     def position(self) -> np.ndarray:
         """The achieved goal of this region, shape ``(goal_dim,)``."""
+        return self.data.site_xpos[self.site, : self.goal_dim].copy()
 
-    @abstractmethod
     def state(self) -> np.ndarray:
         """The rest of the region's entity state, shape ``(state_dim,)``."""
+        velocity = self._velocity
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.site, velocity, 0)
+        if self.planar:
+            return velocity[3:5] * self.control_dt
+        quat = self.data.xquat[self.body]
+        quat = -quat if quat[0] < 0 else quat  # q and -q are the same rotation
+        return np.concatenate([quat, velocity[3:] * self.control_dt, velocity[:3] * self.control_dt])
 
-    @abstractmethod
     def set_position(self, position: np.ndarray) -> None:
         """Place the region at rest at ``position`` (reset only)."""
+        raise NotImplementedError(f"{type(self).__name__} is placed by its task, not by position")
 
 
 class FreeBlock(Region):
-    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg).
-
-    State (10 values): orientation quaternion with ``w >= 0`` (4), linear velocity x dt (3), angular velocity x dt (3).
-    """
-
-    goal_dim = 3
-    state_dim = 10
+    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01)."""
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], half_size: float = 0.025) -> None:
         super().__init__(name, rgba)
@@ -60,24 +73,17 @@ class FreeBlock(Region):
 
     def attach(self, spec: mujoco.MjSpec) -> None:
         body = spec.worldbody.add_body(name=self.name, pos=[0, 0, self.half_size])
-        body.add_freejoint(name=self.name).damping = 0.01  # Fetch's object joint damping
-        body.add_geom(
-            name=self.name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba),
-            condim=3,
-        )  # fmt: skip
+        body.add_freejoint(name=self.name).damping = 0.01
+        body.add_geom(name=self.name, type=BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba), condim=3)
+        body.add_site(name=self.name)
+
+    def contact_geom_names(self) -> list[str]:
+        return [self.name]
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float) -> None:
         super().bind(model, data, control_dt)
         joint = model.joint(self.name)
         self.qpos_adr, self.dof_adr = joint.qposadr[0], joint.dofadr[0]
-
-    def position(self) -> np.ndarray:
-        return self.data.qpos[self.qpos_adr : self.qpos_adr + 3].copy()
-
-    def state(self) -> np.ndarray:
-        quat = self.data.qpos[self.qpos_adr + 3 : self.qpos_adr + 7]
-        quat = -quat if quat[0] < 0 else quat  # q and -q are the same rotation
-        return np.concatenate([quat, self.data.qvel[self.dof_adr : self.dof_adr + 6] * self.control_dt])
 
     def set_position(self, position: np.ndarray) -> None:
         self.data.qpos[self.qpos_adr : self.qpos_adr + 7] = [*position, 1.0, 0.0, 0.0, 0.0]
@@ -88,40 +94,110 @@ class PlanarDisc(Region):
     """A puck sliding on the table plane on two damped slide joints (the mass-point tasks).
 
     Modelled as a sphere so that every contact is an analytic sphere-sphere or sphere-box test; seen from above it is a
-    disc. State (2 values): velocity x dt.
+    disc.
     """
 
-    goal_dim = 2
-    state_dim = 2
     # Viscous drag standing in for table friction: time constant mass / damping = 25 ms, so a disc pushed at full
     # speed (1.25 m/s) coasts about 3 cm once contact is lost.
     damping = 20.0
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], radius: float, height: float) -> None:
-        super().__init__(name, rgba)
+        super().__init__(name, rgba, planar=True)
         self.radius, self.height = radius, height
 
     def attach(self, spec: mujoco.MjSpec) -> None:
         body = spec.worldbody.add_body(name=self.name, pos=[0, 0, self.height])
         for axis_name, axis in (("x", [1, 0, 0]), ("y", [0, 1, 0])):
-            body.add_joint(
-                name=f"{self.name}/{axis_name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, damping=self.damping
-            )
+            body.add_joint(name=f"{self.name}/{axis_name}", type=SLIDE, axis=axis, damping=self.damping)
         body.add_geom(
             name=self.name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[self.radius, 0, 0], mass=0.5, rgba=list(self.rgba)
         )
+        body.add_site(name=self.name)
+
+    def contact_geom_names(self) -> list[str]:
+        return [self.name]
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float) -> None:
         super().bind(model, data, control_dt)
         self.qpos_adr = np.array([model.joint(f"{self.name}/{a}").qposadr[0] for a in "xy"])
         self.dof_adr = np.array([model.joint(f"{self.name}/{a}").dofadr[0] for a in "xy"])
 
-    def position(self) -> np.ndarray:
-        return self.data.qpos[self.qpos_adr].copy()
-
-    def state(self) -> np.ndarray:
-        return self.data.qvel[self.dof_adr] * self.control_dt
-
     def set_position(self, position: np.ndarray) -> None:
         self.data.qpos[self.qpos_adr] = position
+        self.data.qvel[self.dof_adr] = 0.0
+
+
+class SpringSlider(Region):
+    """A sliding panel (a door or a lid) on a spring that pulls it closed, with a knob that robots push.
+
+    The panel slides along ``axis`` on a joint with stiffness ``stiffness`` and reference 0 (closed), so it closes by
+    itself when nobody holds it; its range is ``[0, travel]``. The region's point is the knob; its goal is the knob
+    position when fully open.
+
+    :param name: region (site and knob geom) name
+    :param rgba: colour
+    :param closed_position: world position of the panel centre when closed
+    :param panel_half_size: half sizes of the panel box
+    :param knob_offset: knob centre relative to the panel centre
+    :param knob_half_size: half sizes of the knob box
+    :param axis: opening direction (unit vector)
+    :param travel: opening range, m
+    :param stiffness: spring stiffness, N/m
+    :param damping: joint damping, N s/m
+    :param mass: panel mass, kg
+    :param planar: mass-point scene
+    """
+
+    def __init__(
+        self,
+        name: str,
+        rgba: tuple[float, float, float, float],
+        closed_position: np.ndarray,
+        panel_half_size: np.ndarray,
+        knob_offset: np.ndarray,
+        knob_half_size: np.ndarray,
+        axis: np.ndarray,
+        travel: float,
+        stiffness: float,
+        damping: float,
+        mass: float = 0.5,
+        planar: bool = False,
+    ) -> None:
+        super().__init__(name, rgba, planar)
+        self.closed_position = np.asarray(closed_position, dtype=float)
+        self.panel_half_size, self.knob_offset = np.asarray(panel_half_size), np.asarray(knob_offset)
+        self.knob_half_size, self.axis = np.asarray(knob_half_size), np.asarray(axis, dtype=float)
+        self.travel, self.stiffness, self.damping, self.mass = travel, stiffness, damping, mass
+
+    def attach(self, spec: mujoco.MjSpec) -> None:
+        body = spec.worldbody.add_body(name=f"{self.name}/panel", pos=self.closed_position)
+        body.add_joint(
+            name=f"{self.name}/slide", type=SLIDE, axis=self.axis, stiffness=self.stiffness, springref=0.0,
+            damping=self.damping, range=[0.0, self.travel], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        )  # fmt: skip
+        body.add_geom(
+            name=f"{self.name}/panel", type=BOX, size=self.panel_half_size, mass=self.mass, rgba=list(self.rgba)
+        )
+        body.add_geom(name=self.name, type=BOX, pos=self.knob_offset, size=self.knob_half_size, mass=0.05,
+                      rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0])  # fmt: skip
+        body.add_site(name=self.name, pos=self.knob_offset)
+
+    def contact_geom_names(self) -> list[str]:
+        return [f"{self.name}/panel", self.name]
+
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData, control_dt: float) -> None:
+        super().bind(model, data, control_dt)
+        joint = model.joint(f"{self.name}/slide")
+        self.qpos_adr, self.dof_adr = joint.qposadr[0], joint.dofadr[0]
+
+    def opening(self) -> float:
+        """How far the panel is open, m."""
+        return float(self.data.qpos[self.qpos_adr])
+
+    def open_goal(self) -> np.ndarray:
+        """The knob position when fully open."""
+        return (self.closed_position + self.knob_offset + self.axis * self.travel)[: self.goal_dim]
+
+    def close(self) -> None:
+        self.data.qpos[self.qpos_adr] = 0.0
         self.data.qvel[self.dof_adr] = 0.0

@@ -19,16 +19,23 @@ def goal_distances(achieved_goal: np.ndarray, desired_goal: np.ndarray, goal_dim
     return np.linalg.norm(delta, axis=-1)
 
 
-def goal_reward(distances: np.ndarray, distance_threshold: float, reward_type: str) -> np.ndarray:
-    """``sparse``: 1 when every region is within the threshold of its goal, else 0. ``informative``: 1 per region
-    within the threshold (the paper's informative reward). ``dense``: minus the summed distances (for debugging)."""
+def goal_reward(
+    distances: np.ndarray, distance_threshold: float, reward_type: str, required: np.ndarray | None = None
+) -> np.ndarray:
+    """``sparse``: 1 when every *required* region is within the threshold of its goal, else 0. ``informative``: 1 per
+    region within the threshold, required or not (the paper's informative reward: e.g. +1 for the open door).
+    ``dense``: minus the summed distances of the required regions (for debugging).
+
+    :param required: ``(M,)`` bool mask of the regions whose goals define success; ``None``: all of them
+    """
     reached = distances < distance_threshold
+    required = np.ones(distances.shape[-1], dtype=bool) if required is None else required
     if reward_type == "sparse":
-        return reached.all(axis=-1).astype(np.float64)
+        return reached[..., required].all(axis=-1).astype(np.float64)
     if reward_type == "informative":
         return reached.sum(axis=-1).astype(np.float64)
     if reward_type == "dense":
-        return -distances.sum(axis=-1)
+        return -distances[..., required].sum(axis=-1)
     raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
 
 

@@ -46,6 +46,12 @@ class Task(ABC):
             region.set_position(position)
         self.scene.show_goals(self.goals)
 
+    @property
+    def required_regions(self) -> np.ndarray:
+        """``(M,)`` bool: the regions whose goals define success. Helper regions (a lid or door to hold open) only
+        count in the informative reward."""
+        return np.ones(len(self.regions), dtype=bool)
+
     def achieved_goal(self) -> np.ndarray:
         return np.concatenate([region.position() for region in self.regions])
 
