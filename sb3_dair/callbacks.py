@@ -1,12 +1,34 @@
-"""SB3 callbacks that log the paper's criteria (domination, conflict, finish steps) during training."""
+"""SB3 callbacks that log the paper's criteria (domination, conflict, finish steps) during training.
+
+- :class:`BimanualMetricsCallback`: the training episodes' criteria under ``rollout/``.
+- :class:`BimanualEvalCallback`: SB3's :class:`~stable_baselines3.common.callbacks.EvalCallback` (periodic
+  deterministic episodes on a separate env, ``eval/mean_reward``, ``eval/success_rate``, best-model saving) that also
+  logs the criteria of its evaluation episodes under ``eval/``.
+"""
 
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.logger import Logger
 
 from bimanual_gym.metrics import DEFAULT_CONFLICT_DISTANCE, EpisodeMetrics, episode_metrics, summarize
+
+#: the criteria both callbacks log (success rate is SB3's own ``rollout/success_rate`` / ``eval/success_rate``)
+LOGGED_KEYS = ("domination_rate", "conflict_rate", "contact_rate", "finish_steps", "untouched_episodes")
+
+
+def _check_info(info: dict[str, Any], owner: str) -> None:
+    if "interacting" not in info:
+        raise ValueError(f"{owner} needs the step info of a bimanual_gym env (key 'interacting' missing)")
+
+
+def _record(logger: Logger, prefix: str, episodes: list[EpisodeMetrics]) -> None:
+    summary = summarize(episodes)
+    for key in LOGGED_KEYS:
+        logger.record(f"{prefix}/{key}", summary[key])
 
 
 class BimanualMetricsCallback(BaseCallback):
@@ -34,21 +56,54 @@ class BimanualMetricsCallback(BaseCallback):
     def _on_step(self) -> bool:
         finished = False
         for index, (info, done) in enumerate(zip(self.locals["infos"], self.locals["dones"], strict=True)):
-            if "interacting" not in info:
-                raise ValueError(
-                    "BimanualMetricsCallback needs the step info of a bimanual_gym env (key 'interacting' missing)"
-                )
+            _check_info(info, type(self).__name__)
             self._running[index].append(info)
             if done:
                 self.episodes.append(episode_metrics(self._running[index], self.conflict_distance))
                 self._running[index] = []
                 finished = True
         if finished:  # recorded before SB3 dumps its episode-end logs in this same step
-            self._record()
+            _record(self.logger, "rollout", list(self.episodes))
         return True
 
-    def _record(self) -> None:
-        summary = summarize(self.episodes)
-        for key in ("domination_rate", "conflict_rate", "contact_rate", "finish_steps"):
-            self.logger.record(f"rollout/{key}", summary[key])
-        self.logger.record("rollout/untouched_episodes", summary["untouched_episodes"])
+
+class BimanualEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback`` that also logs ``eval/domination_rate``, ``eval/conflict_rate``, ``eval/contact_rate``,
+    ``eval/finish_steps`` and ``eval/untouched_episodes`` of every evaluation (``n_eval_episodes`` deterministic
+    episodes), in the same dump as ``eval/mean_reward`` and ``eval/success_rate``.
+
+    Everything else is SB3's: evaluation every ``eval_freq`` calls (i.e. ``eval_freq * n_envs`` training steps),
+    any number of eval envs (episodes are split among them), ``best_model_save_path`` (the model with the best mean
+    reward is saved as ``best_model.zip``), ``log_path`` (``evaluations.npz``), ``callback_on_new_best``.
+    Wrap the eval env in a ``Monitor`` as for SB3's callback.
+
+    :param eval_env: a bimanual_gym env or VecEnv to evaluate on
+    :param conflict_distance: gripper distance below which a step is a conflict step, m
+    :param kwargs: any other argument of :class:`stable_baselines3.common.callbacks.EvalCallback`
+    """
+
+    def __init__(self, eval_env: Any, conflict_distance: float = DEFAULT_CONFLICT_DISTANCE, **kwargs: Any):
+        super().__init__(eval_env, **kwargs)
+        self.conflict_distance = conflict_distance
+        #: the criteria of each evaluation (a :func:`bimanual_gym.metrics.summarize` dict), in order
+        self.evaluations_metrics: list[dict[str, float | int]] = []
+        self._episodes: list[EpisodeMetrics] = []
+        self._running: list[list[dict]] = []
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self._episodes = []
+            self._running = [[] for _ in range(self.eval_env.num_envs)]
+        return super()._on_step()
+
+    def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        super()._log_success_callback(locals_, globals_)
+        info, index = locals_["info"], locals_["i"]
+        _check_info(info, type(self).__name__)
+        self._running[index].append(info)
+        if locals_["done"]:
+            self._episodes.append(episode_metrics(self._running[index], self.conflict_distance))
+            self._running[index] = []
+            if len(self._episodes) == self.n_eval_episodes:  # the last episode: recorded before EvalCallback dumps
+                _record(self.logger, "eval", self._episodes)
+                self.evaluations_metrics.append(summarize(self._episodes))

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bimanual_gym.metrics import episode_metrics, summarize
+from bimanual_gym.metrics import CRITERIA, aggregate, episode_metrics, summarize
 
 
 def trace(interacting, distances=None, success=None, contact=None):
@@ -59,3 +59,16 @@ def test_bad_input():
         episode_metrics([])
     with pytest.raises(ValueError, match="conflict_distance"):
         episode_metrics(trace([[True, True]]), conflict_distance=0)
+
+
+def test_aggregate_across_runs():
+    good = summarize([episode_metrics(trace([[True, False]] * 2, success=[False, True]))])
+    bad = summarize([episode_metrics(trace([[True, True]] * 2))])  # failed: no finish steps
+    result = aggregate([good, bad])
+    assert result["runs"] == 2 and result["episodes"] == 2 and result["untouched_episodes"] == 0
+    assert result["success_rate"] == 0.5 and result["success_rate_std"] == 0.5
+    assert result["domination_rate"] == 0.75 and result["domination_rate_std"] == 0.25
+    assert result["finish_steps"] == 2.0 and result["finish_steps_std"] == 0.0 and result["finish_steps_runs"] == 1
+    assert set(CRITERIA) <= set(result)
+    with pytest.raises(ValueError, match="at least one run"):
+        aggregate([])
