@@ -122,7 +122,7 @@ def load_model(
         raise ValueError(f"model {path} does not fit the env: {mismatch}")
     if data["observation_space"] == env.observation_space:
         try:
-            return cls.load(path, device=device), algo, False
+            return cls.load(path, env=env, device=device), algo, False
         except Exception as error:  # a zip of another algorithm, or unreadable weights
             raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): {error}") from error
     if algo != "dair":

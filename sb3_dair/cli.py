@@ -1,0 +1,284 @@
+"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,heatmap,video,curves} ...``.
+
+- ``evaluate MODEL [MODEL ...] --env ID``: deterministic episodes scored with the paper's criteria (success,
+  domination, conflict, contact, finish steps), a table on stdout (mean +- std over episodes per model, and over models
+  when several are given, e.g. seeds), ``--output`` JSON or CSV.
+- ``heatmap MODEL --env ID --output PNG [--step K]``: a DAIR model's attention at step ``K`` (paper Figure 6), or
+  over the whole episode without ``--step``.
+- ``video MODEL --env ID --output MP4|GIF [--attention]``: an offscreen-rendered rollout, optionally with attention
+  bars.
+- ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv`` / monitor logs.
+
+Errors in the inputs (missing or corrupt model files, a model that does not fit the env, unknown env ids, bad logs)
+print one ``error:`` line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import csv
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from bimanual_gym.metrics import CRITERIA, DEFAULT_CONFLICT_DISTANCE, aggregate, summarize
+
+#: table columns: (summary key, header, scale) -- rates are shown in percent as in the paper's tables
+TABLE_COLUMNS = (
+    ("success_rate", "success %", 100.0),
+    ("domination_rate", "domination %", 100.0),
+    ("conflict_rate", "conflict %", 100.0),
+    ("contact_rate", "contact %", 100.0),
+    ("finish_steps", "finish steps", 1.0),
+)
+
+
+def parse_env_kwargs(pairs: Sequence[str]) -> dict[str, Any]:
+    """``key=value`` strings -> kwargs; values are Python literals when they parse as one (``3``, ``0.1``, ``True``,
+    ``(1, 2)``), strings otherwise."""
+    kwargs: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key.isidentifier():
+            raise ValueError(f"--env-kwargs takes key=value pairs, got {pair!r}")
+        try:
+            kwargs[key] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            kwargs[key] = text
+    return kwargs
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any], **extra: Any):
+    import gymnasium as gym
+
+    import bimanual_gym  # noqa: F401  (registers the ids)
+
+    try:
+        return gym.make(env_id, **{**env_kwargs, **extra})
+    except gym.error.Error as error:
+        raise ValueError(f"cannot make env {env_id!r}: {error}") from error
+    except TypeError as error:
+        raise ValueError(f"bad --env-kwargs for {env_id!r}: {error}") from error
+
+
+def _cell(summary: dict[str, Any], key: str, scale: float) -> str:
+    mean, std = summary[key], summary[f"{key}_std"]
+    return "-" if not math.isfinite(mean) else f"{scale * mean:.1f} +- {scale * std:.1f}"
+
+
+def format_table(rows: Sequence[dict[str, Any]]) -> str:
+    """A plain-text table of evaluation rows (each a summary plus ``model`` and ``algo``)."""
+    header = ["model", "algo", *(title for _, title, _ in TABLE_COLUMNS), "untouched", "episodes"]
+    body = [
+        [
+            str(row["model"]),
+            str(row["algo"]),
+            *(_cell(row, key, scale) for key, _, scale in TABLE_COLUMNS),
+            str(row["untouched_episodes"]),
+            str(row["episodes"]),
+        ]
+        for row in rows
+    ]
+    widths = [max(len(line[k]) for line in [header, *body]) for k in range(len(header))]
+    lines = ["  ".join(text.ljust(width) for text, width in zip(line, widths, strict=True)) for line in [header, *body]]
+    lines.insert(1, "  ".join("-" * width for width in widths))
+    return "\n".join(lines)
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def write_results(path: Path, result: dict[str, Any]) -> None:
+    """JSON: everything (settings, per-model summaries and episodes, aggregate; NaN as null). CSV: one row per model,
+    plus an ``all`` row across models when there are several."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".json":
+        path.write_text(json.dumps(_json_safe(result), indent=2) + "\n")
+        return
+    rows = [{k: v for k, v in row.items() if k != "episode_metrics"} for row in result["models"]]
+    if result.get("aggregate"):
+        rows.append(result["aggregate"])
+    fields = list(dict.fromkeys(key for row in rows for key in row))
+    with open(path, "w", newline="") as file:
+        writer = csv.DictWriter(file, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from sb3_dair.evaluation import evaluate_episodes, load_model
+
+    if args.output is not None and args.output.suffix.lower() not in (".json", ".csv"):
+        raise ValueError(f"--output must end with .json or .csv, got {args.output.name!r}")
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    env = make_env(args.env, env_kwargs)
+    loaded = [load_model(path, env, args.algo) for path in args.models]  # every file checked before any episode
+    models = []
+    for path, (model, algo, transferred) in zip(args.models, loaded, strict=True):
+        episodes = evaluate_episodes(
+            model,
+            env,
+            args.episodes,
+            args.seed,
+            conflict_distance=args.conflict_distance,
+            progress_bar=not args.no_progress,
+            description=Path(path).name,
+        )
+        row = {"model": str(path), "algo": algo, "transferred": transferred, **summarize(episodes)}
+        models.append({**row, "episode_metrics": [asdict(e) for e in episodes]})
+    result: dict[str, Any] = {
+        "env": args.env,
+        "env_kwargs": env_kwargs,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "conflict_distance": args.conflict_distance,
+        "models": models,
+        "aggregate": None,
+    }
+    rows = list(models)
+    if len(models) > 1:
+        algos = sorted({m["algo"] for m in models})
+        result["aggregate"] = {"model": f"all ({len(models)} models)", "algo": "/".join(algos), **aggregate(models)}
+        rows.append(result["aggregate"])
+    print(f"{args.env} {env_kwargs or ''}: {args.episodes} deterministic episodes per model, seeds from {args.seed}")
+    print(format_table(rows))
+    if args.output is not None:
+        write_results(args.output, result)
+        print(f"wrote {args.output}")
+    env.close()
+    return 0
+
+
+def _attention_episode(args: argparse.Namespace, **env_extra: Any):
+    from sb3_dair.evaluation import has_attention, load_model, run_episode
+
+    env = make_env(args.env, parse_env_kwargs(args.env_kwargs), **env_extra)
+    model, algo, _ = load_model(args.model, env, args.algo)
+    want_attention = getattr(args, "attention", True)
+    if want_attention and not has_attention(model):
+        raise ValueError(f"{args.model} is a {algo} model without attention; attention needs a DAIR / Attention model")
+    episode = run_episode(model, env, args.seed, attention=want_attention, render=bool(env_extra))
+    env.close()
+    return episode
+
+
+def cmd_heatmap(args: argparse.Namespace) -> int:
+    from sb3_dair.plots import plot_attention_episode, plot_attention_step
+
+    episode = _attention_episode(args)
+    attention = episode.attention
+    assert attention is not None
+    name = f"{Path(args.model).stem} on {args.env}"
+    if args.step is None:
+        plot_attention_episode(attention, args.output, title=name)
+    else:
+        if not 0 <= args.step < len(attention):
+            raise ValueError(f"--step must be in [0, {len(attention) - 1}] (episode of {len(attention)} steps)")
+        plot_attention_step(attention[args.step], args.output, title=f"{name}, step {args.step}")
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_video(args: argparse.Namespace) -> int:
+    from sb3_dair.plots import draw_attention_bars, write_video
+
+    if args.output.suffix.lower() not in (".mp4", ".gif"):
+        raise ValueError(f"--output must end with .mp4 or .gif, got {args.output.name!r}")
+    episode = _attention_episode(args, render_mode="rgb_array", width=args.width, height=args.height)
+    frames = episode.frames
+    if episode.attention is not None:  # frame k + 1 shows the result of the action chosen with attention k
+        frames = [frames[0]] + [draw_attention_bars(f, a) for f, a in zip(frames[1:], episode.attention, strict=True)]
+    write_video(frames, args.output, fps=args.fps)
+    print(f"wrote {args.output} ({len(frames)} frames)")
+    return 0
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    from sb3_dair.plots import load_run, parse_run_specs, plot_learning_curves
+
+    runs = {
+        method: [load_run(path, args.metrics, args.source, args.window) for path in paths]
+        for method, paths in parse_run_specs(args.runs).items()
+    }
+    plot_learning_curves(runs, args.output, args.metrics, title=args.title)
+    print(f"wrote {args.output} ({', '.join(f'{m}: {len(s)} seeds' for m, s in runs.items())})")
+    return 0
+
+
+def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> None:
+    from sb3_dair.evaluation import ALGORITHMS
+
+    if several:
+        parser.add_argument("models", nargs="+", metavar="MODEL", help="saved model zips (e.g. one per seed)")
+    else:
+        parser.add_argument("model", metavar="MODEL", help="saved model zip")
+    parser.add_argument("--env", required=True, help="env id, e.g. BimanualRearrange-v0")
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="e.g. n_objects=3")
+    parser.add_argument("--algo", default="auto", choices=["auto", *ALGORITHMS], help="default: read from the zip")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k: seed + k)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sb3_dair", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    evaluate = commands.add_parser("evaluate", help="score models with the paper's criteria")
+    _add_model_args(evaluate, several=True)
+    evaluate.add_argument("--episodes", type=int, default=50)
+    evaluate.add_argument("--conflict-distance", type=float, default=DEFAULT_CONFLICT_DISTANCE, metavar="M")
+    evaluate.add_argument("--output", type=Path, help="results file, .json or .csv")
+    evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
+    evaluate.set_defaults(func=cmd_evaluate)
+
+    heatmap = commands.add_parser("heatmap", help="attention heatmap of a DAIR model (paper Figure 6)")
+    _add_model_args(heatmap)
+    heatmap.add_argument("--step", type=int, help="step to show (0-based); default: the whole episode")
+    heatmap.add_argument("--output", type=Path, required=True, help="PNG file")
+    heatmap.set_defaults(func=cmd_heatmap)
+
+    video = commands.add_parser("video", help="video of one deterministic rollout")
+    _add_model_args(video)
+    video.add_argument("--output", type=Path, required=True, help=".mp4 or .gif file")
+    video.add_argument("--attention", action="store_true", help="draw the attention bars (DAIR models)")
+    video.add_argument("--width", type=int, default=320)
+    video.add_argument("--height", type=int, default=240)
+    video.add_argument("--fps", type=int, default=25)
+    video.set_defaults(func=cmd_video)
+
+    curves = commands.add_parser("curves", help="learning curves of several runs, one line per method")
+    curves.add_argument("runs", nargs="+", metavar="[METHOD=]PATH", help="progress.csv, monitor csv or run directory")
+    curves.add_argument("--metrics", nargs="+", default=["success_rate", "domination_rate", "conflict_rate"])
+    curves.add_argument("--source", default="auto", choices=["auto", "eval", "rollout"])
+    curves.add_argument("--window", type=int, default=100, help="episodes per success rate of monitor logs")
+    curves.add_argument("--title")
+    curves.add_argument("--output", type=Path, required=True, help="PNG file")
+    curves.set_defaults(func=cmd_curves)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, "metrics", None) is not None and (unknown := set(args.metrics) - set(CRITERIA)):
+        print(f"error: unknown --metrics {sorted(unknown)}; choose from {list(CRITERIA)}", file=sys.stderr)
+        return 2
+    import torch
+
+    torch.set_num_threads(args.threads)
+    try:
+        return args.func(args)
+    except (FileNotFoundError, ValueError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
