@@ -1,0 +1,114 @@
+"""``python -m sb3_dair evaluate`` end to end on tiny saved models (DAIR, stock SAC+MLP, MADDPG), and its errors."""
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import zipfile
+
+import gymnasium as gym
+import pytest
+from stable_baselines3 import SAC
+
+import bimanual_gym  # noqa: F401
+from sb3_dair import SAC as DairSAC
+from sb3_dair.cli import main, parse_env_kwargs
+from sb3_dair.evaluation import load_model, read_model_data
+from sb3_dair.maddpg import MADDPG
+
+ENV = "BimanualPointRearrange-v0"
+ENV_ARGS = ["--env", ENV, "--env-kwargs", "n_objects=1", "max_episode_steps=8"]
+
+
+@pytest.fixture(scope="session")
+def tiny_models(tmp_path_factory):
+    """Saved models trained for 30 steps on one-object PointRearrange: ``{algo: path}``."""
+    folder = tmp_path_factory.mktemp("models")
+    env = gym.make(ENV, n_objects=1, max_episode_steps=8)
+    common = dict(learning_starts=20, batch_size=8, buffer_size=100, seed=0, device="cpu")
+    models = {
+        "dair": DairSAC("DairPolicy", env, policy_kwargs=dict(embed_dim=8, head_dim=8), **common),
+        "sac": SAC("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[8]), **common),
+        "maddpg": MADDPG("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[8]), **common),
+    }
+    paths = {}
+    for algo, model in models.items():
+        model.learn(30)
+        paths[algo] = folder / f"{algo}.zip"
+        model.save(paths[algo])
+    return paths
+
+
+def run_cli(*args):
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    return subprocess.run(
+        [sys.executable, "-m", "sb3_dair", *map(str, args)], capture_output=True, text=True, env=env, timeout=120
+    )
+
+
+def test_evaluate_end_to_end_json(tiny_models, tmp_path):
+    output = tmp_path / "results.json"
+    result = run_cli(
+        "evaluate", tiny_models["dair"], tiny_models["sac"], *ENV_ARGS, "--episodes", 2, "--output", output
+    )
+    assert result.returncode == 0, result.stderr
+    assert "success %" in result.stdout and "all (2 models)" in result.stdout
+    data = json.loads(output.read_text())
+    assert [m["algo"] for m in data["models"]] == ["dair", "sac"]
+    assert all(len(m["episode_metrics"]) == 2 and m["episodes"] == 2 for m in data["models"])
+    assert data["aggregate"]["runs"] == 2 and data["aggregate"]["episodes"] == 4
+    assert 0.0 <= data["aggregate"]["success_rate"] <= 1.0
+    assert data["env_kwargs"] == {"n_objects": 1, "max_episode_steps": 8}
+
+
+def test_evaluate_end_to_end_csv_with_transfer(tiny_models, tmp_path):
+    output = tmp_path / "results.csv"
+    env_args = ["--env", ENV, "--env-kwargs", "n_objects=2", "max_episode_steps=8"]
+    result = run_cli("evaluate", tiny_models["dair"], *env_args, "--episodes", 2, "--output", output, "--no-progress")
+    assert result.returncode == 0, result.stderr
+    with open(output) as file:
+        rows = list(csv.DictReader(file))
+    assert len(rows) == 1 and rows[0]["algo"] == "dair" and rows[0]["transferred"] == "True"
+    assert rows[0]["episodes"] == "2" and "domination_rate" in rows[0] and "finish_steps_std" in rows[0]
+
+
+def test_algorithm_detection(tiny_models):
+    env = gym.make(ENV, n_objects=1, max_episode_steps=8)
+    for algo, path in tiny_models.items():
+        assert read_model_data(path)["algo"] == algo
+        model, detected, transferred = load_model(path.with_suffix(""), env)  # ".zip" may be left out
+        assert detected == algo and not transferred and model.observation_space == env.observation_space
+    assert main(["evaluate", str(tiny_models["maddpg"]), *ENV_ARGS, "--episodes", "1", "--algo", "maddpg"]) == 0
+
+
+def test_clear_errors(tiny_models, tmp_path, capsys):
+    def error(*args):
+        assert main([*map(str, args)]) == 2
+        return capsys.readouterr().err
+
+    assert "model file not found" in error("evaluate", tmp_path / "missing.zip", *ENV_ARGS)
+    (tmp_path / "garbage.zip").write_bytes(b"not a zip at all")
+    assert "not a valid Stable-Baselines3 model zip" in error("evaluate", tmp_path / "garbage.zip", *ENV_ARGS)
+    with zipfile.ZipFile(tmp_path / "empty.zip", "w") as archive:
+        archive.writestr("other.txt", "x")
+    assert "not a valid Stable-Baselines3 model zip" in error("evaluate", tmp_path / "empty.zip", *ENV_ARGS)
+    two_objects = ["--env", ENV, "--env-kwargs", "n_objects=2", "max_episode_steps=8"]
+    message = error("evaluate", tiny_models["sac"], *two_objects)
+    assert "does not fit the env" in message and "Only DAIR models" in message
+    assert "does not fit the env" in error("evaluate", tiny_models["dair"], "--env", "BimanualRearrange-v0")
+    assert "cannot load" in error("evaluate", tiny_models["sac"], *ENV_ARGS, "--algo", "dair")
+    assert "cannot make env" in error("evaluate", tiny_models["sac"], "--env", "NoSuchEnv-v0")
+    assert "bad --env-kwargs" in error("evaluate", tiny_models["sac"], "--env", ENV, "--env-kwargs", "colour=3")
+    assert "--output must end" in error("evaluate", tiny_models["sac"], *ENV_ARGS, "--output", tmp_path / "r.txt")
+
+
+def test_parse_env_kwargs():
+    assert parse_env_kwargs(["n_objects=3", "reward_type=sparse", "size=(1, 2)", "flag=True"]) == {
+        "n_objects": 3,
+        "reward_type": "sparse",
+        "size": (1, 2),
+        "flag": True,
+    }
+    with pytest.raises(ValueError, match="key=value"):
+        parse_env_kwargs(["n_objects"])
