@@ -75,6 +75,7 @@ class BimanualEnv(gym.Env):
         self.distance_threshold = float(distance_threshold)
         task.build()
         self.model, self.data = scene.compile()
+        task.bind(self.model, self.data)
         self.robots, self.regions = scene.robots, task.regions
         self.max_episode_steps = (
             task.default_max_episode_steps
@@ -101,7 +102,7 @@ class BimanualEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         super().reset(seed=seed)
-        self.scene.reset_robots(self.np_random)
+        self.scene.reset_robots(self.np_random, self.task.robot_start_ok)
         self.task.reset(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0

@@ -8,6 +8,9 @@ from bimanual_gym.env import BimanualEnv
 from bimanual_gym.scenes.base import TableScene
 from bimanual_gym.scenes.fetch_table import FetchTableScene
 from bimanual_gym.scenes.point_table import PointTableScene
+from bimanual_gym.tasks.adjust_bar import AdjustBar
+from bimanual_gym.tasks.open_box import OpenBoxPlace
+from bimanual_gym.tasks.push_door import PushDoor
 from bimanual_gym.tasks.rearrange import Rearrange
 from bimanual_gym.tasks.stack_tower import StackTower
 
@@ -16,7 +19,8 @@ class BimanualRearrangeEnv(BimanualEnv):
     """Two Fetch robots move ``n_objects`` blocks to their goals on the table (pushing or grasping).
 
     :param n_objects: number of blocks
-    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 15 cm
+        above the table by default, above the door's knob
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
 
@@ -58,3 +62,70 @@ class BimanualPointRearrangeEnv(BimanualRearrangeEnv):
     """
 
     scene_class = PointTableScene
+
+
+class BimanualOpenBoxPlaceEnv(BimanualEnv):
+    """One Fetch robot holds a spring-loaded box lid open while the other places a block inside.
+
+    :param stiffness: lid spring stiffness, N/m
+    :param damping: lid joint damping, N s/m
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 15 cm
+        above the table by default, above the lid's knob
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    def __init__(
+        self, stiffness: float = 20.0, damping: float = 4.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
+    ) -> None:
+        scene = FetchTableScene(**{"gripper_init_height": 0.15, **(scene_kwargs or {})})
+        super().__init__(scene, OpenBoxPlace(scene, stiffness, damping), **kwargs)
+
+
+class BimanualPushDoorEnv(BimanualEnv):
+    """Two Fetch robots with locked grippers: one holds a spring-loaded sliding door open, the other pushes a block
+    through it.
+
+    :param stiffness: door spring stiffness, N/m
+    :param damping: door joint damping, N s/m
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 15 cm
+        above the table by default, above the door's knob
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    scene_class: type[TableScene] = FetchTableScene
+    scene_defaults: dict[str, Any] = {"gripper_lock": "closed", "gripper_init_height": 0.15}
+
+    def __init__(
+        self, stiffness: float = 20.0, damping: float = 4.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
+    ) -> None:
+        scene = self.scene_class(**{**self.scene_defaults, **(scene_kwargs or {})})
+        super().__init__(scene, PushDoor(scene, stiffness, damping), **kwargs)
+
+
+class BimanualPointPushDoorEnv(BimanualPushDoorEnv):
+    """The mass-point twin of Push with Door: one point holds the door's tab, the other pushes a disc through.
+
+    :param stiffness: door spring stiffness, N/m
+    :param damping: door joint damping, N s/m
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`PointTableScene`
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    scene_class = PointTableScene
+    scene_defaults: dict[str, Any] = {}
+
+
+class BimanualAdjustBarEnv(BimanualEnv):
+    """Two Fetch robots with grippers locked closed pinch a heavy bar from both ends, lift and turn it onto two goals.
+
+    :param mass: bar mass, kg
+    :param length: bar length, m
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
+    :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
+    """
+
+    def __init__(
+        self, mass: float = 8.0, length: float = 0.4, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
+    ) -> None:
+        scene = FetchTableScene(**{"gripper_lock": "closed", **(scene_kwargs or {})})
+        super().__init__(scene, AdjustBar(scene, mass, length), **kwargs)

@@ -11,7 +11,14 @@ _ENTRY_POINTS = {
     "BimanualRearrange-v0": "bimanual_gym.envs:BimanualRearrangeEnv",
     "BimanualStackTower-v0": "bimanual_gym.envs:BimanualStackTowerEnv",
     "BimanualPointRearrange-v0": "bimanual_gym.envs:BimanualPointRearrangeEnv",
+    "BimanualOpenBoxPlace-v0": "bimanual_gym.envs:BimanualOpenBoxPlaceEnv",
+    "BimanualPushDoor-v0": "bimanual_gym.envs:BimanualPushDoorEnv",
+    "BimanualAdjustBar-v0": "bimanual_gym.envs:BimanualAdjustBarEnv",
+    "BimanualPointPushDoor-v0": "bimanual_gym.envs:BimanualPointPushDoorEnv",
 }
+
+#: the IDs whose number of objects is set with ``n_objects``
+OBJECT_COUNT_IDS = ("BimanualRearrange-v0", "BimanualStackTower-v0", "BimanualPointRearrange-v0")
 
 
 def register_envs() -> None:

@@ -8,12 +8,20 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import bimanual_gym
 from bimanual_gym import ENV_IDS, EntityLayout
+from bimanual_gym.registration import OBJECT_COUNT_IDS
 
-CASES = [(env_id, n) for env_id in ENV_IDS for n in (1, 3)]
+# (env_id, n_objects): tasks with a fixed set of regions (an object and a door, a bar's two ends) have n_objects None
+CASES = [(env_id, n) for env_id in ENV_IDS for n in ((1, 3) if env_id in OBJECT_COUNT_IDS else (None,))]
 
 
 def make(env_id, n_objects, **kwargs):
-    return gym.make(env_id, n_objects=n_objects, **kwargs)
+    if n_objects is not None:
+        kwargs["n_objects"] = n_objects
+    return gym.make(env_id, **kwargs)
+
+
+def n_regions(n_objects):
+    return 2 if n_objects is None else n_objects
 
 
 def rollout(env, seed, steps):
@@ -42,14 +50,14 @@ def test_check_env(env_id, n_objects):
 def test_entity_layout_and_spaces(env_id, n_objects):
     env = make(env_id, n_objects)
     layout = EntityLayout.from_space(env.observation_space)
-    assert layout.n_robots == 2 and layout.n_regions == n_objects
+    assert layout.n_robots == 2 and layout.n_regions == n_regions(n_objects)
     per_arm = 2 if "Point" in env_id else 4
     assert env.action_space.shape == (2 * per_arm,)
     assert env.action_space.low.min() == -1 and env.action_space.high.max() == 1
     observation, _ = env.reset(seed=0)
     assert env.observation_space.contains(observation)
     tokens = layout.region_tokens(observation)
-    assert tokens.shape == (n_objects, layout.region_dim)
+    assert tokens.shape == (n_regions(n_objects), layout.region_dim)
     np.testing.assert_array_equal(tokens[:, -layout.goal_dim :].ravel(), observation["desired_goal"])
 
 
@@ -63,9 +71,9 @@ def test_random_rollout_finite_and_length(env_id, n_objects):
         steps += 1
         assert not terminated
         assert all(np.all(np.isfinite(v)) for v in observation.values()) and np.isfinite(reward)
-    assert steps == 50 * n_objects
+    assert steps == (100 if n_objects is None else 50 * n_objects)
     assert set(info) >= {"is_success", "goal_reached", "interacting", "gripper_distance", "grippers_in_contact"}
-    assert info["gripper_region_contact"].shape == (2, n_objects)
+    assert info["gripper_region_contact"].shape == (2, n_regions(n_objects))
 
 
 @pytest.mark.parametrize(("env_id", "n_objects"), CASES)
@@ -95,7 +103,7 @@ def test_batch_compute_reward_equals_step_reward(env_id, n_objects, reward_type)
     np.testing.assert_allclose(batch, rewards)
     # relabelled goals: the reward follows the goals it is given
     relabelled = env.unwrapped.compute_reward(achieved, achieved, infos)
-    top = {"sparse": 1.0, "informative": float(n_objects), "dense": 0.0}[reward_type]
+    top = {"sparse": 1.0, "informative": float(n_regions(n_objects)), "dense": 0.0}[reward_type]
     np.testing.assert_allclose(relabelled, top - 0.5 * np.array([i["grippers_in_contact"] for i in infos]))
 
 

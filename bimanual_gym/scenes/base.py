@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -150,15 +151,21 @@ class TableScene(ABC):
         side = -1.0 if index == 0 else 1.0
         return np.array([0.0, side * self.gripper_init_offset, self.table_top + self.gripper_init_height])
 
-    def reset_robots(self, rng: np.random.Generator) -> None:
-        """Restore the home pose and move each end effector to a fresh sample of its start square."""
+    def reset_robots(self, rng: np.random.Generator, accept: Callable[[np.ndarray], bool] | None = None) -> None:
+        """Restore the home pose and move each end effector to a fresh sample of its start square (resampled until
+        ``accept(position)`` holds, for tasks with fixed obstacles in the square)."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self._home_qpos
         mujoco.mj_forward(self.model, self.data)
         half = self.gripper_init_size / 2
         for index, robot in enumerate(self.robots):
-            target = self.gripper_start_centre(index)
-            target[:2] += rng.uniform(-half, half, size=2)
+            for _ in range(1000):
+                target = self.gripper_start_centre(index)
+                target[:2] += rng.uniform(-half, half, size=2)
+                if accept is None or accept(target):
+                    break
+            else:
+                raise ValueError("no acceptable gripper start position in the start square")
             robot.place(target)
         mujoco.mj_step(self.model, self.data, nstep=self.reset_settle_steps)
         self.data.qvel[:] = 0.0
@@ -169,10 +176,11 @@ class TableScene(ABC):
         rng: np.random.Generator,
         n: int,
         avoid: np.ndarray | None = None,
+        accept: Callable[[np.ndarray], bool] | None = None,
         max_tries: int = 10_000,
     ) -> np.ndarray:
         """``n`` points ``(n, 2)`` uniform in the object circle, pairwise and from ``avoid`` at least
-        ``min_object_separation`` apart (rejection sampling)."""
+        ``min_object_separation`` apart, each satisfying ``accept`` (rejection sampling)."""
         placed = [] if avoid is None else [p[:2] for p in np.atleast_2d(avoid)]
         points = []
         for _ in range(max_tries):
@@ -181,7 +189,9 @@ class TableScene(ABC):
             radius = self.object_radius * np.sqrt(rng.uniform())
             angle = rng.uniform(0, 2 * np.pi)
             candidate = np.array([radius * np.cos(angle), radius * np.sin(angle)])
-            if all(np.linalg.norm(candidate - p) >= self.min_object_separation for p in placed):
+            if (accept is None or accept(candidate)) and all(
+                np.linalg.norm(candidate - p) >= self.min_object_separation for p in placed
+            ):
                 points.append(candidate)
                 placed.append(candidate)
         if len(points) < n:
@@ -190,6 +200,10 @@ class TableScene(ABC):
                 f"{self.object_radius} m: lower n_objects or raise object_radius"
             )
         return np.array(points)
+
+    @abstractmethod
+    def on_table(self, xy: np.ndarray) -> np.ndarray:
+        """Positions ``(n, goal_dim)`` of objects resting on the table at the planar points ``xy`` ``(n, 2)``."""
 
     def show_goals(self, goals: np.ndarray) -> None:
         """Move the goal markers (``goals`` has one row per marked region)."""

@@ -56,6 +56,9 @@ class FetchTableScene(TableScene):
     def _goal_marker_size(self) -> tuple[int, list[float]]:
         return BOX, [self.block_half_size] * 3
 
+    def on_table(self, xy: np.ndarray) -> np.ndarray:
+        return np.column_stack([xy, np.full(len(xy), self.resting_height())])
+
     def resting_height(self) -> float:
         """Height of a block's centre lying on the table."""
         return self.table_top + self.block_half_size

@@ -65,5 +65,8 @@ class PointTableScene(TableScene):
     def _goal_marker_size(self) -> tuple[int, list[float]]:
         return mujoco.mjtGeom.mjGEOM_CYLINDER, [self.disc_radius, 0.002, 0]
 
+    def on_table(self, xy: np.ndarray) -> np.ndarray:
+        return xy
+
     def goal_to_world(self, goal: np.ndarray) -> np.ndarray:
         return np.array([goal[0], goal[1], 0.002])

@@ -7,12 +7,37 @@ import numpy as np
 from bimanual_gym.env import BimanualEnv
 
 
+def push_target(
+    pushing: bool, point: np.ndarray, obj: np.ndarray, goal: np.ndarray, contact: float
+) -> tuple[np.ndarray, bool]:
+    """Where a pusher at ``point`` (planar) should head to push ``obj`` towards ``goal``, and whether it is pushing.
+
+    It first goes to the push position behind the object, ``obj - u * contact`` with ``u`` the unit vector from the
+    object to the goal (passing beside the object when it is in front of it), then drives towards the point behind
+    the goal; it re-approaches whenever it slips off the push line. ``contact`` is the pusher-object centre distance
+    at contact.
+    """
+    direction = (goal - obj) / max(np.linalg.norm(goal - obj), 1e-9)
+    behind = obj - direction * (contact + 0.005)
+    off_line = np.linalg.norm(point - behind)
+    if pushing and off_line <= 0.03:
+        return goal - direction * contact, True
+    if off_line < 0.01:
+        return behind, True
+    relative = point - obj
+    in_front = relative @ direction > -0.5 * contact
+    if in_front and np.linalg.norm(relative) < 2.5 * contact:
+        # Go around the object on the side the pusher already is, instead of pushing it the wrong way.
+        side = np.array([-direction[1], direction[0]])
+        side = side if relative @ side >= 0 else -side
+        return obj + side * 1.8 * contact - direction * contact, False
+    return behind, False
+
+
 class PushController:
     """Each point pushes its own discs, one after another, straight to their goals.
 
-    For a disc at ``d`` with goal ``g`` the point first goes to the push position behind the disc, ``d - u * r``
-    with ``u`` the unit vector from ``d`` to ``g`` (passing beside the disc when it starts in front of it), then
-    drives towards the point behind the goal; it re-approaches whenever it slips off the push line.
+    Each push follows :func:`push_target`.
 
     :param env: the (unwrapped) mass-point env
     :param queues: disc indices per point, pushed in order
@@ -61,28 +86,10 @@ class PushController:
             else:
                 if open_discs[0] != self.current[agent]:
                     self.current[agent], self.pushing[agent] = open_discs[0], False
-                target = self._target(agent, point, discs[open_discs[0]], goals[open_discs[0]])
+                disc = open_discs[0]
+                target, self.pushing[agent] = push_target(
+                    self.pushing[agent], point, discs[disc], goals[disc], self.contact
+                )
             gain = self.push_gain if self.pushing[agent] else self.gain
             action[2 * agent : 2 * agent + 2] = np.clip((target - point) * gain, -1.0, 1.0)
         return action
-
-    def _target(self, agent: int, point: np.ndarray, disc: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        direction = (goal - disc) / max(np.linalg.norm(goal - disc), 1e-9)
-        behind = disc - direction * (self.contact + 0.005)
-        off_line = np.linalg.norm(point - behind)
-        if self.pushing[agent]:
-            if off_line > 0.03:
-                self.pushing[agent] = False
-            else:
-                return goal - direction * self.contact
-        if off_line < 0.01:
-            self.pushing[agent] = True
-            return behind
-        relative = point - disc
-        in_front = relative @ direction > -0.5 * self.contact
-        if in_front and np.linalg.norm(relative) < 2.5 * self.contact:
-            # Go around the disc on the side the point already is, instead of pushing it the wrong way.
-            side = np.array([-direction[1], direction[0]])
-            side = side if relative @ side >= 0 else -side
-            return disc + side * 1.8 * self.contact - direction * self.contact
-        return behind

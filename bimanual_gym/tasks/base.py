@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+import mujoco
 import numpy as np
 
 from bimanual_gym.regions import Region
@@ -39,6 +40,13 @@ class Task(ABC):
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Start positions and goals, each ``(M, goal_dim)``."""
+
+    def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Cache ids after the scene is compiled (for state the regions do not own)."""
+
+    def robot_start_ok(self, position: np.ndarray) -> bool:
+        """Whether an end effector may start at ``position`` (tasks with fixed obstacles refuse some)."""
+        return True
 
     def reset(self, rng: np.random.Generator) -> None:
         positions, self.goals = self.sample(rng)
@@ -82,9 +90,3 @@ class ObjectsTask(Task):
     def build(self) -> None:
         for index in range(self.n_objects):
             self.regions.append(self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index))))
-
-    def on_table(self, xy: np.ndarray) -> np.ndarray:
-        """Positions of objects resting on the table at the planar points ``xy`` ``(n, 2)``."""
-        if self.scene.goal_dim == 2:
-            return xy
-        return np.column_stack([xy, np.full(len(xy), self.scene.resting_height())])

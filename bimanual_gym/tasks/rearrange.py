@@ -20,5 +20,5 @@ class Rearrange(ObjectsTask):
         for _ in range(self.max_tries):
             goals = self.scene.sample_positions(rng, self.n_objects)
             if np.all(np.linalg.norm(goals - starts, axis=1) >= self.scene.min_object_separation):
-                return self.on_table(starts), self.on_table(goals)
+                return self.scene.on_table(starts), self.scene.on_table(goals)
         raise ValueError(f"could not sample goals away from their objects for n_objects={self.n_objects}")

@@ -39,9 +39,9 @@ class StackTower(ObjectsTask):
 
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         bases = self.scene.sample_positions(rng, self.n_towers)
-        starts = self.on_table(self.scene.sample_positions(rng, self.n_objects, avoid=bases))
+        starts = self.scene.on_table(self.scene.sample_positions(rng, self.n_objects, avoid=bases))
         index = np.arange(self.n_objects)
-        goals = self.on_table(bases[index % self.n_towers])
+        goals = self.scene.on_table(bases[index % self.n_towers])
         goals[:, 2] += (index // self.n_towers) * 2 * self.scene.block_half_size
         if self.n_objects == 1:
             goals[0, 2] += rng.uniform(*self.goal_height_range)

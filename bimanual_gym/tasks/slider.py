@@ -1,0 +1,70 @@
+"""Tasks with one object and one spring-loaded panel (a door or a lid) that must be held open meanwhile."""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+
+import numpy as np
+
+from bimanual_gym.regions import Region, SpringSlider
+from bimanual_gym.scenes.base import TableScene, palette_rgba
+from bimanual_gym.tasks.base import Task
+
+
+class SliderTask(Task):
+    """Regions: the object (required: its goal defines success) and the panel's knob (a helper region whose goal is
+    "fully open"; it counts only in the informative reward, as in the paper).
+
+    :param scene: the scene to build in
+    :param stiffness: spring stiffness of the panel joint, N/m
+    :param damping: panel joint damping, N s/m
+    """
+
+    default_max_episode_steps = 100
+    travel = 0.16
+
+    def __init__(self, scene: TableScene, stiffness: float = 20.0, damping: float = 4.0) -> None:
+        super().__init__(scene)
+        for name, value in (("stiffness", stiffness), ("damping", damping)):
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        self.stiffness, self.damping = float(stiffness), float(damping)
+
+    @abstractmethod
+    def make_panel(self) -> SpringSlider:
+        """The spring-loaded panel (its fixed surroundings are added by ``build_fixed``)."""
+
+    @abstractmethod
+    def build_fixed(self) -> None:
+        """Add the fixed geometry (walls) to the scene."""
+
+    @abstractmethod
+    def sample_object(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """The object's start position and goal."""
+
+    def build(self) -> None:
+        self.object: Region = self.scene.add_region(self.scene.make_object("object0", palette_rgba(0)))
+        self.build_fixed()
+        self.panel = self.make_panel()
+        self.scene.add_region(self.panel)
+        # The joint carries the panel; letting it also rub on the walls it overlaps would only add friction.
+        self.scene.spec.add_exclude(bodyname1=f"{self.panel.name}/panel", bodyname2="world")
+        self.regions = [self.object, self.panel]
+
+    @property
+    def required_regions(self) -> np.ndarray:
+        return np.array([True, False])
+
+    def robot_start_ok(self, position: np.ndarray) -> bool:
+        knob = self.panel.closed_position + self.panel.knob_offset
+        return bool(np.linalg.norm(position[:2] - knob[:2]) > 0.06)
+
+    def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        start, goal = self.sample_object(rng)
+        return np.array([start]), np.array([goal, self.panel.open_goal()])
+
+    def reset(self, rng: np.random.Generator) -> None:
+        starts, self.goals = self.sample(rng)
+        self.object.set_position(starts[0])
+        self.panel.close()
+        self.scene.show_goals(self.goals)
