@@ -43,6 +43,7 @@ class Task(ABC):
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Cache ids after the scene is compiled (for state the regions do not own)."""
+        del model, data  # most tasks keep all their state in their regions
 
     def robot_start_ok(self, position: np.ndarray) -> bool:
         """Whether an end effector may start at ``position`` (tasks with fixed obstacles refuse some)."""
