@@ -1,0 +1,63 @@
+"""rl_zoo3's ExperimentManager with two additions for bimanual_gym runs."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from rl_zoo3.exp_manager import ExperimentManager
+from rl_zoo3.utils import ALGOS
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_dair.dair.sac import SAC
+from sb3_dair.dair.transfer import transfer
+
+
+class ZooExperimentManager(ExperimentManager):
+    """:class:`rl_zoo3.exp_manager.ExperimentManager` that
+
+    - writes SB3's logger output as ``progress.csv`` into the run folder (beside ``monitor.csv``, the model and
+      ``config.yml``) unless ``--tensorboard-log`` is given, so the ``rollout/*`` metrics of
+      :class:`~sb3_dair.callbacks.BimanualMetricsCallback` are kept with the run;
+    - continues training a DAIR / Attention model (``--trained-agent``) on the same task with another number of
+      objects through :func:`sb3_dair.transfer` (weights, optimiser states and temperatures carried, empty replay
+      buffer): one curriculum stage (``-i stage1.zip --env-kwargs n_objects:2``). With the same number of objects it
+      is rl_zoo3's usual continuation (replay buffer included when saved).
+    """
+
+    def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
+        processed = super()._preprocess_hyperparams(hyperparams)
+        # rl_zoo3 2.9 gives the evaluation env (EvalCallback, Optuna trials) the env_kwargs of the command line only,
+        # not those of the config: its env would have the default number of objects, another observation space.
+        if self._eval_env_kwargs_args is None:
+            self.eval_env_kwargs = self.env_kwargs
+        return processed
+
+    def learn(self, model: BaseAlgorithm) -> None:
+        if self.tensorboard_log is None:
+            formats = ["stdout", "csv"] if self.verbose > 0 else ["csv"]
+            model.set_logger(configure(self.save_path, formats))
+        super().learn(model)
+
+    def _load_pretrained_agent(self, hyperparams: dict[str, Any], env: VecEnv) -> BaseAlgorithm:
+        data, _, _ = load_from_zip_file(self.trained_agent, device="cpu", load_data=True)
+        assert data is not None
+        if not issubclass(ALGOS[self.algo], SAC) or data["observation_space"] == env.observation_space:
+            return super()._load_pretrained_agent(hyperparams, env)
+        print(f"Carrying the weights of {self.trained_agent} to {self.env_kwargs or 'the default env'}")
+        kwargs = {key: value for key, value in hyperparams.items() if key not in ("policy", "policy_kwargs")}
+        model = transfer(
+            self.trained_agent,
+            env,
+            device=self.device,
+            seed=self.seed,
+            tensorboard_log=self.tensorboard_log,
+            verbose=self.verbose,
+            **kwargs,
+        )
+        if os.path.exists(os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")):
+            print("Not loading the replay buffer: its transitions have another number of objects")
+        return model

@@ -1,0 +1,27 @@
+# CPU-sized SAC+MLP baseline (rl_zoo3's "sac"): the settings of dair_cpu.yml with a [64, 64] MultiInputPolicy.
+BimanualPointRearrange-v0: &sac_mlp_cpu
+  n_timesteps: !!float 6e4
+  n_envs: 4
+  policy: MultiInputPolicy
+  learning_rate: !!float 1e-3
+  gamma: 0.98
+  tau: 0.05
+  buffer_size: 200000
+  batch_size: 256
+  learning_starts: 1000
+  train_freq: 1
+  gradient_steps: 1
+  replay_buffer_class: HerReplayBuffer
+  replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
+  policy_kwargs: "dict(net_arch=[64, 64], optimizer_kwargs=dict(fused=True))"
+  monitor_kwargs: "dict(info_keywords=('is_success',))"
+  callback:
+    - sb3_dair.callbacks.BimanualMetricsCallback
+  env_kwargs:
+    n_objects: 1
+
+# Two mass points push a door open (CPU-cheap Push with Door); budget not yet measured here.
+BimanualPointPushDoor-v0:
+  <<: *sac_mlp_cpu
+  n_timesteps: !!float 1e5
+  env_kwargs: {}
