@@ -192,14 +192,12 @@ def cmd_heatmap(args: argparse.Namespace) -> int:
 
 
 def cmd_video(args: argparse.Namespace) -> int:
-    from sb3_dair.plots import draw_attention_bars, write_video
+    from sb3_dair.plots import overlay_attention, write_video
 
     if args.output.suffix.lower() not in (".mp4", ".gif"):
         raise ValueError(f"--output must end with .mp4 or .gif, got {args.output.name!r}")
     episode = _attention_episode(args, render_mode="rgb_array", width=args.width, height=args.height)
-    frames = episode.frames
-    if episode.attention is not None:  # frame k + 1 shows the result of the action chosen with attention k
-        frames = [frames[0]] + [draw_attention_bars(f, a) for f, a in zip(frames[1:], episode.attention, strict=True)]
+    frames = episode.frames if episode.attention is None else overlay_attention(episode.frames, episode.attention)
     write_video(frames, args.output, fps=args.fps)
     print(f"wrote {args.output} ({len(frames)} frames)")
     return 0

@@ -6,12 +6,13 @@ matplotlib and imageio are the ``render`` extra (``pip install sb3-dair[render]`
 
 from sb3_dair.plots.attention import entity_labels, plot_attention_episode, plot_attention_step
 from sb3_dair.plots.curves import load_run, parse_run_specs, plot_learning_curves
-from sb3_dair.plots.video import draw_attention_bars, write_video
+from sb3_dair.plots.video import draw_attention_bars, overlay_attention, write_video
 
 __all__ = [
     "draw_attention_bars",
     "entity_labels",
     "load_run",
+    "overlay_attention",
     "parse_run_specs",
     "plot_attention_episode",
     "plot_attention_step",

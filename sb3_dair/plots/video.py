@@ -43,6 +43,16 @@ def draw_attention_bars(frame: np.ndarray, attention: np.ndarray) -> np.ndarray:
     return frame
 
 
+def overlay_attention(frames: Sequence[np.ndarray], attention: np.ndarray) -> list[np.ndarray]:
+    """Frames of an episode (``T + 1``: reset, then each step) with the attention bars of the step that led to each
+    frame drawn on it (frame ``k + 1`` shows the result of the action chosen with ``attention[k]``)."""
+    if len(frames) != len(attention) + 1:
+        raise ValueError(
+            f"expected {len(attention) + 1} frames for {len(attention)} attention steps, got {len(frames)}"
+        )
+    return [frames[0]] + [draw_attention_bars(f, a) for f, a in zip(frames[1:], attention, strict=True)]
+
+
 def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: int = 25) -> Path:
     """Write RGB frames to ``path``: ``.mp4`` (H.264 through imageio-ffmpeg) or ``.gif`` (looping).
 
