@@ -73,7 +73,7 @@ def test_callback_rejects_foreign_envs():
     with pytest.raises(ValueError, match="bimanual_gym"):
         model.learn(10, callback=BimanualMetricsCallback())
     with pytest.raises(ValueError, match="bimanual_gym"):
-        model.learn(10, callback=BimanualEvalCallback(gym.make("Pendulum-v1"), eval_freq=1, n_eval_episodes=1))
+        model.learn(10, callback=BimanualEvalCallback(Monitor(gym.make("Pendulum-v1")), eval_freq=1, n_eval_episodes=1))
 
 
 def test_evaluate_bimanual_scores_any_model():
