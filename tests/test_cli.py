@@ -112,3 +112,8 @@ def test_parse_env_kwargs():
     }
     with pytest.raises(ValueError, match="key=value"):
         parse_env_kwargs(["n_objects"])
+
+
+def test_error_exit_status_in_subprocess(tmp_path):
+    result = run_cli("evaluate", tmp_path / "missing.zip", *ENV_ARGS)
+    assert result.returncode == 2 and result.stderr.strip().splitlines()[-1].startswith("error: model file not found")
