@@ -1,8 +1,9 @@
 """Gradient steps per second of DAIR, Attention (dair_coef=0) and stock SB3 SAC+MLP on the same env, as JSON.
 
 Every model gets a HER replay buffer filled with the same number of random transitions, then ``model.train()`` is
-timed alone (no env stepping). FLOPs per update are the matmul FLOPs counted by ``torch.utils.flop_counter`` over one
-update (forward and backward of every network, elementwise ops not counted); GFLOP/s = FLOPs/update x updates/s.
+timed alone (no env stepping), the methods interleaved over ``--repeats`` rounds (the best round is reported, the
+machine being shared). FLOPs per update are the matmul FLOPs counted by ``torch.utils.flop_counter`` over one update
+(forward and backward of every network, elementwise ops not counted); GFLOP/s = FLOPs/update x updates/s.
 
     python benchmarks/train_speed.py                       # 2 discs, DAIR encoders 128-d, batch 256 and 512
     python benchmarks/train_speed.py --embed-dim 512 --steps 10   # the paper's width
@@ -50,15 +51,17 @@ def fill(model, n_transitions: int) -> None:
     model.learn(n_transitions)  # random actions until learning_starts: no gradient step is taken
 
 
-def measure(model, batch_size: int, steps: int, warmup: int) -> dict[str, float]:
+def count_flops(model, batch_size: int, warmup: int) -> int:
     model.train(warmup, batch_size)
     with FlopCounterMode(display=False) as counter:
         model.train(1, batch_size)
-    flops = counter.get_total_flops()
+    return counter.get_total_flops()
+
+
+def time_steps(model, batch_size: int, steps: int) -> float:
     start = time.perf_counter()
     model.train(steps, batch_size)
-    rate = steps / (time.perf_counter() - start)
-    return {"steps_per_s": round(rate, 2), "flops_per_update": flops, "gflops_per_s": round(flops * rate / 1e9, 2)}
+    return steps / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -70,6 +73,7 @@ def main() -> None:
     parser.add_argument("--mlp-width", type=int, default=256, help="SAC+MLP width (3 hidden layers)")
     parser.add_argument("--steps", type=int, default=30, help="timed gradient steps per configuration")
     parser.add_argument("--warmup", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved timing rounds; the best round is reported")
     parser.add_argument("--transitions", type=int, default=2_000, help="random transitions in the buffer")
     parser.add_argument("--threads", type=int, default=th.get_num_threads())
     parser.add_argument("--device", default="cpu")
@@ -80,11 +84,26 @@ def main() -> None:
     env = gym.make(args.env, n_objects=args.n_objects)
     results: dict[str, dict[str, dict[str, float]]] = {}
     for batch_size in args.batch_sizes:
-        row = {}
-        for method in ("dair", "attention", "sac_mlp"):
-            model = build(method, env, batch_size, args)
+        methods = ("dair", "attention", "sac_mlp")
+        models = {method: build(method, env, batch_size, args) for method in methods}
+        flops = {}
+        for method, model in models.items():
             fill(model, args.transitions)
-            row[method] = measure(model, batch_size, args.steps, args.warmup)
+            flops[method] = count_flops(model, batch_size, args.warmup)
+        # Interleave the methods over several rounds so that load from other processes hits them alike.
+        rates: dict[str, list[float]] = {method: [] for method in methods}
+        for _ in range(args.repeats):
+            for method, model in models.items():
+                rates[method].append(time_steps(model, batch_size, args.steps))
+        row = {}
+        for method in methods:
+            best = max(rates[method])
+            row[method] = {
+                "steps_per_s": round(best, 2),
+                "steps_per_s_rounds": [round(r, 2) for r in rates[method]],
+                "flops_per_update": flops[method],
+                "gflops_per_s": round(flops[method] * best / 1e9, 2),
+            }
         row["ratios"] = {
             "dair_over_attention_time": round(row["attention"]["steps_per_s"] / row["dair"]["steps_per_s"], 3),
             "dair_over_sac_mlp_time": round(row["sac_mlp"]["steps_per_s"] / row["dair"]["steps_per_s"], 3),
