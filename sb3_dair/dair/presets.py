@@ -1,9 +1,10 @@
 """Hyper-parameter presets for :class:`sb3_dair.SAC`.
 
 ``paper_preset()`` is the paper's setting (Adam lr 1e-4, gamma 0.98, buffer 1e6, batch 512, 512-d encoders, HER
-future k=4): GPU work at paper scale. ``cpu_preset()`` trains ``BimanualPointRearrange-v0`` with one disc to high
-success in a few minutes on 2 CPU cores (see ``docs/dair.md`` for the measured numbers). Both return plain keyword
-dicts for ``SAC(DairPolicy, env, **preset)``; any key can be overridden through the keyword arguments.
+future k=4): GPU work at paper scale. ``cpu_preset()`` is a small, fast setting meant for ``BimanualPointRearrange-v0``
+with one disc on 2 CPU cores; it is *not yet tuned*: measured, 150k env steps (37k updates, ~20 min on a shared 2-core
+machine) reached only 0.06 deterministic success (see ``docs/dair.md``). Both return plain keyword dicts for
+``SAC(DairPolicy, env, **preset)``; any key can be overridden through the keyword arguments.
 """
 
 from __future__ import annotations
