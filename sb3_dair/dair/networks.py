@@ -26,8 +26,9 @@ Choices the paper leaves open (also listed in ``docs/dair.md``):
   copy); ``g_i`` and ``h_i`` are never shared;
 * the critic's ``other`` encoder sees the other agents' states only, not their actions (the paper's ``Q_i(s, a_i)``).
 
-The action-independent encodings (other agents, regions) are computed once per forward call and reused by every head
-and by every action passed to :meth:`EntityAttentionNet.forward` in that call.
+The action-independent encodings (other agents, regions) are computed once per forward call for all heads in
+batched ops (``encode_context``), separately from the action-dependent own encoding; they are not cached across calls
+because SB3's update order changes the critic's weights between its two calls on the same observations.
 """
 
 from __future__ import annotations
