@@ -87,7 +87,7 @@ def test_check_catches_typos(typo):
     assert check_entry("dair", "BimanualNoSuchTask-v0", entry) != []
 
 
-def test_launcher_trains_dair_and_enjoy_loads_it(tmp_path):
+def test_launcher_trains_dair_and_enjoy_record_video_load_it(tmp_path):
     result = zoo(
         "train", "--algo", "dair", "--env", ENV, "--gym-packages", "bimanual_gym",
         "--conf-file", str(CONFIGS / "dair_cpu.yml"), "-n", "400", "-f", str(tmp_path / "logs"),
@@ -110,6 +110,11 @@ def test_launcher_trains_dair_and_enjoy_loads_it(tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     assert "Episode Length 50" in result.stdout
+
+    # record_video reads the env_kwargs (n_objects) from args.yml, where ZooExperimentManager records them
+    zoo("record_video", "--algo", "dair", "--env", ENV, "-f", str(tmp_path / "logs"), "--exp-id", "1", "-n", "10",
+        "-o", str(tmp_path / "videos"), cwd=tmp_path)  # fmt: skip
+    assert list((tmp_path / "videos").glob("*.mp4"))
 
 
 def test_launcher_optuna_search_for_dair(tmp_path):

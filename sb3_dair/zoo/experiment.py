@@ -25,7 +25,9 @@ class ZooExperimentManager(ExperimentManager):
     - continues training a DAIR / Attention model (``--trained-agent``) on the same task with another number of
       objects through :func:`sb3_dair.transfer` (weights, optimiser states and temperatures carried, empty replay
       buffer): one curriculum stage (``-i stage1.zip --env-kwargs n_objects:2``). With the same number of objects it
-      is rl_zoo3's usual continuation (replay buffer included when saved).
+      is rl_zoo3's usual continuation (replay buffer included when saved);
+    - gives the evaluation env the config's ``env_kwargs`` and records them in ``args.yml`` (read by
+      ``record_video``), where rl_zoo3 2.9 only uses those of the command line.
     """
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
@@ -35,6 +37,12 @@ class ZooExperimentManager(ExperimentManager):
         if self._eval_env_kwargs_args is None:
             self.eval_env_kwargs = self.env_kwargs
         return processed
+
+    def _save_config(self, saved_hyperparams: dict[str, Any]) -> None:
+        # args.yml is where record_video reads env_kwargs from (enjoy also reads config.yml): record the ones used.
+        if getattr(self.args, "env_kwargs", None) is None:
+            self.args.env_kwargs = self.env_kwargs or None
+        super()._save_config(saved_hyperparams)
 
     def learn(self, model: BaseAlgorithm) -> None:
         if self.tensorboard_log is None:
