@@ -2,6 +2,8 @@
 
     python benchmarks/env_speed.py [--steps 1000] [--n-objects 3]
 
+``--n-objects`` applies to the tasks with a variable number of objects; the others have their fixed regions.
+
 Prints one JSON object. The physics limit is ``1 / (n_substeps x raw mj_step time)`` of the same model; all numbers
 come from one run, so compare the ratios, not the absolute speeds (shared machines are noisy).
 """
@@ -17,6 +19,7 @@ import gymnasium_robotics
 import mujoco
 
 import bimanual_gym
+from bimanual_gym.registration import OBJECT_COUNT_IDS
 
 
 def env_steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> float:
@@ -47,7 +50,8 @@ def main() -> None:
     gym.register_envs(gymnasium_robotics)
     results = {}
     for env_id in bimanual_gym.ENV_IDS:
-        env = gym.make(env_id, n_objects=args.n_objects)
+        kwargs = {"n_objects": args.n_objects} if env_id in OBJECT_COUNT_IDS else {}
+        env = gym.make(env_id, **kwargs)
         speed = env_steps_per_second(env, args.steps)
         inner = env.unwrapped
         limit = physics_limit(inner.model, inner.data, inner.scene.n_substeps, 20 * args.steps)
@@ -62,8 +66,11 @@ def main() -> None:
     reference = results["FetchPickAndPlace-v4"]["steps_per_s"]
     for entry in results.values():
         entry["speed_vs_FetchPickAndPlace"] = round(entry["steps_per_s"] / reference, 3)
-    point, fetch_rearrange = results["BimanualPointRearrange-v0"], results["BimanualRearrange-v0"]
-    ratios = {"point_vs_fetch_rearrange": round(point["steps_per_s"] / fetch_rearrange["steps_per_s"], 2)}
+    speed = {env_id: entry["steps_per_s"] for env_id, entry in results.items()}
+    ratios = {
+        "point_vs_fetch_rearrange": round(speed["BimanualPointRearrange-v0"] / speed["BimanualRearrange-v0"], 2),
+        "point_vs_fetch_push_door": round(speed["BimanualPointPushDoor-v0"] / speed["BimanualPushDoor-v0"], 2),
+    }
     print(json.dumps({"n_objects": args.n_objects, "steps": args.steps, "envs": results, "ratios": ratios}, indent=2))
 
 

@@ -19,7 +19,7 @@ class BimanualRearrangeEnv(BimanualEnv):
     """Two Fetch robots move ``n_objects`` blocks to their goals on the table (pushing or grasping).
 
     :param n_objects: number of blocks
-    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 15 cm
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 20 cm
         above the table by default, above the door's knob
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
@@ -75,7 +75,7 @@ class BimanualOpenBoxPlaceEnv(BimanualEnv):
     """
 
     def __init__(
-        self, stiffness: float = 20.0, damping: float = 4.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
+        self, stiffness: float = 200.0, damping: float = 10.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
     ) -> None:
         scene = FetchTableScene(**{"gripper_init_height": 0.15, **(scene_kwargs or {})})
         super().__init__(scene, OpenBoxPlace(scene, stiffness, damping), **kwargs)
@@ -87,16 +87,16 @@ class BimanualPushDoorEnv(BimanualEnv):
 
     :param stiffness: door spring stiffness, N/m
     :param damping: door joint damping, N s/m
-    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 15 cm
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 20 cm
         above the table by default, above the door's knob
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
 
     scene_class: type[TableScene] = FetchTableScene
-    scene_defaults: dict[str, Any] = {"gripper_lock": "closed", "gripper_init_height": 0.15}
+    scene_defaults: dict[str, Any] = {"gripper_lock": "closed", "gripper_init_height": 0.2}
 
     def __init__(
-        self, stiffness: float = 20.0, damping: float = 4.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
+        self, stiffness: float = 200.0, damping: float = 10.0, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any
     ) -> None:
         scene = self.scene_class(**{**self.scene_defaults, **(scene_kwargs or {})})
         super().__init__(scene, PushDoor(scene, stiffness, damping), **kwargs)

@@ -14,6 +14,18 @@ import mujoco
 import numpy as np
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
+
+
+def stiff_contact(timestep: float) -> dict:
+    """Contact parameters for walls and panels that must stop an object pushed by a mocap-driven gripper.
+
+    Fetch's mocap weld pushes with practically unbounded force; with MuJoCo's default soft contacts a block then sinks
+    2 cm into a door or wall and squeezes through a closed one. The stiffest stable time constant (two physics steps)
+    and a sharp impedance keep penetration near 1 mm; ``solmix`` makes these values win over the other geom's.
+    """
+    return {"solref": [2 * timestep, 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
+
+
 SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 
 
@@ -148,6 +160,8 @@ class SpringSlider(Region):
     :param planar: mass-point scene
     """
 
+    panel_friction = 0.05
+
     def __init__(
         self,
         name: str,
@@ -175,9 +189,11 @@ class SpringSlider(Region):
             name=f"{self.name}/slide", type=SLIDE, axis=self.axis, stiffness=self.stiffness, springref=0.0,
             damping=self.damping, range=[0.0, self.travel], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
         )  # fmt: skip
+        # A slick, hard panel: an object pushed against it can neither drag it open by friction nor sink through it.
         body.add_geom(
-            name=f"{self.name}/panel", type=BOX, size=self.panel_half_size, mass=self.mass, rgba=list(self.rgba)
-        )
+            name=f"{self.name}/panel", type=BOX, size=self.panel_half_size, mass=self.mass, rgba=list(self.rgba),
+            friction=[self.panel_friction, 0.005, 0.0001], **stiff_contact(spec.option.timestep),
+        )  # fmt: skip
         body.add_geom(name=self.name, type=BOX, pos=self.knob_offset, size=self.knob_half_size, mass=0.05,
                       rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0])  # fmt: skip
         body.add_site(name=self.name, pos=self.knob_offset)

@@ -59,7 +59,7 @@ class TableScene(ABC):
         self,
         table_size: tuple[float, float] = (1.0, 0.7),
         gripper_init_size: float = 0.4,
-        gripper_init_offset: float = 0.15,
+        gripper_init_offset: float = 0.2,
         gripper_init_height: float = 0.12,
         object_radius: float = 0.2,
     ) -> None:

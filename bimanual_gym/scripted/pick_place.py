@@ -29,6 +29,7 @@ class PickPlaceController:
     :param env: the (unwrapped) env
     :param jobs: one queue of jobs per arm
     :param gain: proportional gain from position error to action
+    :param carry_height: lowest height at which objects are carried (default: ``lift`` above goal or table)
     """
 
     lift = 0.08
@@ -37,8 +38,10 @@ class PickPlaceController:
     #: steps after which descending or placing gives up on the exact position and moves on
     patience = 15
 
-    def __init__(self, env: BimanualEnv, jobs: list[list[Job]], gain: float = 12.0) -> None:
-        self.env, self.gain = env, gain
+    def __init__(
+        self, env: BimanualEnv, jobs: list[list[Job]], gain: float = 12.0, carry_height: float | None = None
+    ) -> None:
+        self.env, self.gain, self.carry_height = env, gain, carry_height
         self.queues = [list(queue) for queue in jobs]
         self.phase = ["approach"] * len(jobs)
         self.timer = [0] * len(jobs)
@@ -99,6 +102,7 @@ class PickPlaceController:
                 phase = "lift"
         elif phase == "lift":
             carry_height = max(goal[2], self.env.scene.resting_height()) + self.lift
+            carry_height = max(carry_height, self.carry_height or 0.0)
             target, finger = np.array([obj[0], obj[1], carry_height]), CLOSE
             if grip[2] > carry_height - 2 * self.tolerance:
                 phase = "carry"
@@ -106,7 +110,8 @@ class PickPlaceController:
             waiting = job.after is not None and not reached[job.after]
             side = -1.0 if arm == 0 else 1.0
             # While the block below is not in place, hover beside the tower on this arm's side.
-            offset = np.array([0.0, side * 0.12, self.lift]) if waiting else np.array([0.0, 0.0, self.lift])
+            height = max(self.lift, (self.carry_height or 0.0) - goal[2])
+            offset = np.array([0.0, side * 0.12, height]) if waiting else np.array([0.0, 0.0, height])
             # Steer the held object, not the gripper, onto the goal: grasps are rarely centred.
             target, finger = grip + (goal + offset - obj), CLOSE
             if not waiting and close((target - grip)[:2]) < 1.5 * self.tolerance and abs(target[2] - grip[2]) < 0.03:

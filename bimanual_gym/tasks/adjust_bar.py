@@ -38,7 +38,7 @@ class AdjustBar(Task):
     """
 
     default_max_episode_steps = 100
-    half_width = 0.025
+    half_width = 0.03
     cap_half_length = 0.03
     goal_height_range = (0.05, 0.15)
     goal_radius = 0.05
@@ -54,7 +54,12 @@ class AdjustBar(Task):
                 raise ValueError(f"{name} must be a finite number > {low}, got {value!r}")
         self.mass, self.length = float(mass), float(length)
 
+    #: MuJoCo's friction-to-normal impedance ratio for this scene: with the default 1 a pinched bar creeps down the
+    #: soft friction constraints whatever the pinch force; 10 holds it (MuJoCo's advice for grasping)
+    impratio = 10.0
+
     def build(self) -> None:
+        self.scene.spec.option.impratio = self.impratio
         body = self.scene.spec.worldbody.add_body(name="bar", pos=[0, 0, self.scene.table_top + self.half_width])
         body.add_freejoint(name="bar").damping = 0.01
         half, cap, w = self.length / 2, self.cap_half_length, self.half_width

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bimanual_gym.regions import BOX, SpringSlider
+from bimanual_gym.regions import BOX, SpringSlider, stiff_contact
 from bimanual_gym.tasks.slider import SliderTask
 
 LID_RGBA = (0.3, 0.55, 0.75, 1.0)
@@ -15,8 +15,9 @@ class OpenBoxPlace(SliderTask):
     a spring. The block starts on the table outside the box (in the object circle, ``start_clearance`` from the
     centre); its goal rests on the box floor within ``goal_jitter`` of the box centre.
 
-    The lid's knob is a post at its ``-x`` edge; pushed ``travel`` (18 cm) along ``+x`` the lid uncovers the box, and it
-    counts as open (knob within the success threshold) with at least 13 cm of the box uncovered.
+    The lid's knob is a post at its ``-x`` edge; pushed ``travel`` (22 cm) along ``+x`` the lid uncovers the box, and it
+    counts as open (knob within the success threshold) with at least 16 cm (nearly all) of the box uncovered. The long
+    travel keeps the holding gripper 12 cm from the box centre, out of the placing arm's way.
 
     Needs a :class:`FetchTableScene`; spring parameters as in :class:`SliderTask`.
     """
@@ -24,7 +25,7 @@ class OpenBoxPlace(SliderTask):
     box_half_size = 0.08
     wall_half_thickness = 0.005
     wall_height = 0.06
-    travel = 0.18
+    travel = 0.22
     goal_jitter = 0.02
     # half diagonal of the box plus a block half diagonal and a margin
     start_clearance = 0.08 * np.sqrt(2) + 0.045
@@ -38,7 +39,9 @@ class OpenBoxPlace(SliderTask):
             ("box/-y", [0, -half + t, z], [half - 2 * t, t, h]),
             ("box/+y", [0, half - t, z], [half - 2 * t, t, h]),
         ):
-            self.scene.spec.worldbody.add_geom(name=name, type=BOX, pos=pos, size=size, rgba=[0.8, 0.65, 0.45, 1])
+            self.scene.spec.worldbody.add_geom(
+                name=name, type=BOX, pos=pos, size=size, rgba=[0.8, 0.65, 0.45, 1], **stiff_contact(self.scene.timestep)
+            )
 
     def make_panel(self) -> SpringSlider:
         lid_half_thickness = 0.005

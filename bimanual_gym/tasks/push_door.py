@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bimanual_gym.regions import BOX, SpringSlider
+from bimanual_gym.regions import BOX, SpringSlider, stiff_contact
 from bimanual_gym.tasks.slider import SliderTask
 
 DOOR_RGBA = (0.55, 0.35, 0.2, 1.0)
@@ -14,20 +14,23 @@ class PushDoor(SliderTask):
     """A wall along ``x = 0`` splits the table; its ``gap``-wide centre is closed by a door that slides along ``+y``
     on a spring. The block starts on one side and its goal is on the other (random side), both in the object circle.
 
-    The door has a knob (Fetch: a post on top, above the 5 cm wall; mass points: a tab across the wall) that a robot
-    pushes along ``+y`` and must hold while the other robot pushes the block through. With ``travel`` 16 cm the door
+    The door has a knob at its leading (``+y``) end (Fetch: a post on top, above the 5 cm wall; mass points: a tab
+    across the wall) that a robot pushes along ``+y`` and must hold while the other robot pushes the block through;
+    held open, the knob and the holding robot are clear of the gap. With ``travel`` 16 cm the door
     counts as open (knob within the success threshold of fully open) when at least 11 cm of the gap are free.
     """
 
     gap = 0.12
     wall_half_thickness = 0.01
+    #: Fetch wall and door height: well above the 5 cm block, so that a hard push cannot tip it over the door
+    wall_height = 0.08
 
     def _height(self) -> tuple[float, float]:
         """Centre height and half height of wall and door."""
         if self.scene.goal_dim == 2:
             radius = self.scene.disc_radius
             return radius, radius
-        return self.scene.table_top + 0.025, 0.025
+        return self.scene.table_top + self.wall_height / 2, self.wall_height / 2
 
     def build_fixed(self) -> None:
         z, half_h = self._height()
@@ -36,16 +39,16 @@ class PushDoor(SliderTask):
         for name, y in (("wall/door-", -(self.gap / 2 + length)), ("wall/door+", self.gap / 2 + length)):
             self.scene.spec.worldbody.add_geom(
                 name=name, type=BOX, pos=[0, y, z], size=[self.wall_half_thickness, length, half_h],
-                rgba=[0.7, 0.7, 0.7, 1],
+                rgba=[0.7, 0.7, 0.7, 1], **stiff_contact(self.scene.timestep),
             )  # fmt: skip
 
     def make_panel(self) -> SpringSlider:
         z, half_h = self._height()
         planar = self.scene.goal_dim == 2
         if planar:  # a tab across the wall, pushable from both sides
-            knob_offset, knob_half = [0, -self.gap / 2 + 0.01, 0], [0.045, 0.01, half_h]
+            knob_offset, knob_half = [0, self.gap / 2 - 0.01, 0], [0.045, 0.01, half_h]
         else:  # a post on top of the door, above the wall
-            knob_offset, knob_half = [0, -self.gap / 2 + 0.015, half_h + 0.03], [0.012, 0.012, 0.03]
+            knob_offset, knob_half = [0, self.gap / 2 - 0.015, half_h + 0.03], [0.012, 0.012, 0.03]
         return SpringSlider(
             "door", DOOR_RGBA, closed_position=np.array([0.0, 0.0, z]),
             panel_half_size=np.array([self.wall_half_thickness, self.gap / 2, half_h]),

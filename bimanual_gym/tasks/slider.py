@@ -23,7 +23,7 @@ class SliderTask(Task):
     default_max_episode_steps = 100
     travel = 0.16
 
-    def __init__(self, scene: TableScene, stiffness: float = 20.0, damping: float = 4.0) -> None:
+    def __init__(self, scene: TableScene, stiffness: float = 200.0, damping: float = 10.0) -> None:
         super().__init__(scene)
         for name, value in (("stiffness", stiffness), ("damping", damping)):
             if not np.isfinite(value) or value <= 0:
@@ -47,8 +47,11 @@ class SliderTask(Task):
         self.build_fixed()
         self.panel = self.make_panel()
         self.scene.add_region(self.panel)
-        # The joint carries the panel; letting it also rub on the walls it overlaps would only add friction.
-        self.scene.spec.add_exclude(bodyname1=f"{self.panel.name}/panel", bodyname2="world")
+        # The joint carries the panel; letting it also rub on the walls it overlaps or the table it stands on would only
+        # add friction (with the hard panel contacts, enough to jam it).
+        for support in ("world", "table"):
+            if self.scene.spec.body(support) is not None:
+                self.scene.spec.add_exclude(bodyname1=f"{self.panel.name}/panel", bodyname2=support)
         self.regions = [self.object, self.panel]
 
     @property
