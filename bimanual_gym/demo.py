@@ -15,11 +15,13 @@ from tqdm import tqdm
 
 import bimanual_gym
 from bimanual_gym.metrics import episode_metrics, summarize
+from bimanual_gym.registration import OBJECT_COUNT_IDS
 from bimanual_gym.scripted import make_controller
 
 
 def run(env_id: str, n_objects: int, episodes: int, seed: int, image: Path | None) -> dict:
-    env = gym.make(env_id, n_objects=n_objects, render_mode="rgb_array" if image else None)
+    kwargs = {"n_objects": n_objects} if env_id in OBJECT_COUNT_IDS else {}
+    env = gym.make(env_id, render_mode="rgb_array" if image else None, **kwargs)
     results = []
     for episode in tqdm(range(episodes), desc=f"{env_id} scripted"):
         observation, _ = env.reset(seed=seed + episode)
@@ -41,17 +43,21 @@ def run(env_id: str, n_objects: int, episodes: int, seed: int, image: Path | Non
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="BimanualRearrange-v0", choices=bimanual_gym.ENV_IDS)
-    parser.add_argument("--n-objects", type=int, default=2)
+    parser.add_argument("--n-objects", type=int, default=2, help="for the tasks with a variable number of objects")
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--image", type=Path, default=None, help="PNG of the final scene of the first episode")
     args = parser.parse_args(argv)
     summary = run(args.env, args.n_objects, args.episodes, args.seed, args.image)
-    print(json.dumps({"env": args.env, "n_objects": args.n_objects, **{k: _round(v) for k, v in summary.items()}}))
+    header = {"env": args.env} | ({"n_objects": args.n_objects} if args.env in OBJECT_COUNT_IDS else {})
+    print(json.dumps(header | {key: _round(value) for key, value in summary.items()}))
 
 
 def _round(value):
-    return round(value, 4) if isinstance(value, float) and np.isfinite(value) else value
+    """JSON-safe: NaN (a criterion no episode defines) becomes null."""
+    if isinstance(value, float):
+        return round(value, 4) if np.isfinite(value) else None
+    return value
 
 
 if __name__ == "__main__":
