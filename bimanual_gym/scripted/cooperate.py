@@ -226,13 +226,14 @@ class BarController:
                 return action
             move = goals - ends
             move *= np.minimum(1.0, self.step / np.maximum(np.linalg.norm(move, axis=1, keepdims=True), 1e-9))
-            # Across the bar, move the grippers themselves (tracking the ends would follow any slip downwards);
-            # along the bar, keep pressing squeeze into the end faces.
+            # Sideways, move the grippers themselves; along the bar, keep pressing squeeze into the end faces;
+            # vertically, hold the grip point of each end face, plus an upward offset: Fetch's mocap target is the
+            # gripper's own position plus the action, so without it the weld pulls with no force against the bar's
+            # weight and the bar sags out of the pinch.
             pressed = ends - goal_outward * self.squeeze
             axial = np.sum((pressed - effectors) * outward, axis=1, keepdims=True) * outward
-            # Fetch's mocap target is the gripper's own position plus the action: with no upward offset the weld
-            # would pull with no force against the bar's weight, and the bar would sag out of the pinch.
-            targets = effectors + move + axial + self.weight_offset
+            targets = effectors + move + axial
+            targets[:, 2] = ends[:, 2] + move[:, 2] + self.weight_offset[2]
         action = np.zeros(env.action_space.shape)
         for arm in range(1 if self.solo else 2):
             action[4 * arm : 4 * arm + 3] = to_action(targets[arm], effectors[arm])
