@@ -2,7 +2,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import torch  # noqa: E402
+import torch
 
 # pytest -n 2 runs one process per core: torch's default of one thread per core in each would oversubscribe the CPU
 # (measured: a test file took 6 min 44 s instead of 17 s beside another process).
