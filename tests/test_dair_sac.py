@@ -130,3 +130,13 @@ def test_cuda_smoke():
     model = tiny_model(FakeEntityGoalEnv(max_steps=10), device="cuda", **HER)
     model.learn(60)
     assert model.policy.device.type == "cuda"
+
+
+def test_load_without_env_keeps_per_agent_temperatures(tmp_path):
+    from sb3_dair.dair.testing import FakeEntityGoalEnv
+
+    model = SAC(DairPolicy, FakeEntityGoalEnv(), policy_kwargs=dict(embed_dim=8), buffer_size=100)
+    model.save(tmp_path / "model")
+    loaded = SAC.load(tmp_path / "model")  # no env: nothing may read self.env
+    assert loaded.target_entropies.tolist() == model.target_entropies.tolist()
+    assert loaded.log_ent_coef.shape == (2,)

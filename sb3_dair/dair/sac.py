@@ -103,6 +103,8 @@ class SAC(sb3.SAC):
                 "baseline is stock stable_baselines3.SAC('MultiInputPolicy', env)"
             )
         target_entropy = self.target_entropy  # SB3 overwrites it with the joint -dim(A); keep the user's value
+        # A numeric placeholder: for "auto" SB3 reads self.env.action_space, and there is no env in SAC.load(path).
+        self.target_entropy = -float(np.prod(self.action_space.shape))
         super()._setup_model()
         self.target_entropy = target_entropy
         n_agents, action_dim = self.policy.n_agents, self.policy.actor.agent_action_dim
