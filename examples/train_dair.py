@@ -1,6 +1,7 @@
-"""Train DAIR SAC on the two-mass-point Rearrange task with the CPU preset, save the model and report success.
+"""Train DAIR SAC on the two-mass-point Rearrange task with the CPU preset, save the model and report the paper's
+criteria (success, domination, conflict, finish steps) on deterministic evaluation episodes.
 
-python examples/train_dair.py                        # 1 disc, a few minutes on 2 CPU cores
+python examples/train_dair.py                        # the README's main job: 1 disc, minutes on 2 CPU cores
 python examples/train_dair.py --dair-coef 0          # the paper's "Attention" baseline
 python examples/train_dair.py --n-objects 2 --total-timesteps 300000
 """
@@ -9,16 +10,21 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
+import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import torch as th
+from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 
 import bimanual_gym  # noqa: F401  (registers the envs)
 from sb3_dair import SAC, DairPolicy, cpu_preset
+from sb3_dair.callbacks import BimanualMetricsCallback
+from sb3_dair.evaluation import evaluate_bimanual
 
 
 @dataclass
@@ -32,7 +38,7 @@ class Args:
     seed: int = 0
     threads: int = 1
     eval_episodes: int = 50
-    save_path: str = "dair_point_rearrange"
+    output_dir: str = "outputs/dair_point_rearrange"
 
 
 def parse_args() -> Args:
@@ -42,35 +48,31 @@ def parse_args() -> Args:
     return Args(**vars(parser.parse_args()))
 
 
-def evaluate(model: SAC, env: gym.Env, episodes: int, seed: int) -> float:
-    successes = []
-    for episode in range(episodes):
-        obs, _ = env.reset(seed=seed + episode)
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-        successes.append(float(info["is_success"]))
-    return float(np.mean(successes))
-
-
 def main() -> None:
     args = parse_args()
     th.set_num_threads(args.threads)
+    output = Path(args.output_dir)
     env_kwargs = dict(n_objects=args.n_objects)
     env = make_vec_env(args.env_id, n_envs=args.n_envs, env_kwargs=env_kwargs, seed=args.seed)
     preset = cpu_preset(dair_coef=args.dair_coef, policy_kwargs=dict(embed_dim=args.embed_dim))
-    model = SAC(DairPolicy, env, seed=args.seed, verbose=1, **preset)
+    model = SAC(DairPolicy, env, seed=args.seed, verbose=0, tensorboard_log=str(output / "tb"), **preset)
 
+    callbacks = [
+        BimanualMetricsCallback(),
+        CheckpointCallback(save_freq=max(10_000 // args.n_envs, 1), save_path=str(output / "checkpoints")),
+    ]
     start = time.perf_counter()
-    model.learn(args.total_timesteps)
+    model.learn(args.total_timesteps, callback=callbacks, progress_bar=True)
     minutes = (time.perf_counter() - start) / 60
-    model.save(args.save_path)
+    model.save(output / "model")
 
-    success = evaluate(model, gym.make(args.env_id, **env_kwargs), args.eval_episodes, seed=10_000)
-    print(f"trained {args.total_timesteps} steps in {minutes:.1f} min; saved to {args.save_path}.zip")
-    print(f"deterministic success over {args.eval_episodes} episodes: {success:.2f}")
+    summary = evaluate_bimanual(model, gym.make(args.env_id, **env_kwargs), args.eval_episodes, seed=10_000)
+    finite = {key: None if isinstance(value, float) and math.isnan(value) else value for key, value in summary.items()}
+    report = {"env": args.env_id, **env_kwargs, "timesteps": args.total_timesteps, "minutes": round(minutes, 1),
+              **finite}  # fmt: skip
+    (output / "metrics.json").write_text(json.dumps(report, indent=2))
+    print(f"trained {args.total_timesteps} steps in {minutes:.1f} min; model: {output / 'model.zip'}")
+    print(json.dumps(report, indent=2))
 
 
 if __name__ == "__main__":
