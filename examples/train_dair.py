@@ -20,6 +20,7 @@ import gymnasium as gym
 import torch as th
 from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
 
 import bimanual_gym  # noqa: F401  (registers the envs)
 from sb3_dair import SAC, DairPolicy, cpu_preset
@@ -55,7 +56,8 @@ def main() -> None:
     env_kwargs = dict(n_objects=args.n_objects)
     env = make_vec_env(args.env_id, n_envs=args.n_envs, env_kwargs=env_kwargs, seed=args.seed)
     preset = cpu_preset(dair_coef=args.dair_coef, policy_kwargs=dict(embed_dim=args.embed_dim))
-    model = SAC(DairPolicy, env, seed=args.seed, verbose=0, tensorboard_log=str(output / "tb"), **preset)
+    model = SAC(DairPolicy, env, seed=args.seed, verbose=0, **preset)
+    model.set_logger(configure(str(output), ["csv"]))  # progress.csv: input of `python -m sb3_dair curves`
 
     callbacks = [
         BimanualMetricsCallback(),
