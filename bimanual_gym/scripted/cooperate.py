@@ -183,8 +183,6 @@ class BarController:
     squeeze = 0.03
     step = 0.015
     weight_offset = np.array([0.0, 0.0, 0.008])
-    #: pinch above the end face's centre, so that the closed fingertips stay off the table
-    grip_offset = np.array([0.0, 0.0, 0.015])
 
     def __init__(self, env: BimanualEnv, observation: dict, solo: bool = False) -> None:
         self.env, self.solo = env, solo
@@ -203,8 +201,6 @@ class BarController:
         centre = ends.mean(axis=0)
         outward = (ends - centre) / np.linalg.norm(ends - centre, axis=1, keepdims=True)
         effectors = np.array([robot.end_effector_position() for robot in env.robots])
-        ends = ends + self.grip_offset
-        goals = goals + self.grip_offset
         if self.phase == "approach":
             targets = ends + outward * 0.05
             hover = targets + np.array([0.0, 0.0, 0.08])

@@ -38,6 +38,7 @@ class AdjustBar(Task):
     """
 
     default_max_episode_steps = 100
+    # 6 cm thick: pinched at the end faces' centres, the closed fingertips stay clear of the table
     half_width = 0.03
     cap_half_length = 0.03
     goal_height_range = (0.05, 0.15)
