@@ -82,3 +82,19 @@ def test_bar_goals_are_one_bar_length_apart():
         goals = observation["desired_goal"].reshape(2, 3)
         assert np.linalg.norm(goals[0] - goals[1]) == pytest.approx(env.task.length)
         assert goals[:, 2].min() > env.scene.table_top
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "match"),
+    [
+        ("BimanualPushDoor-v0", dict(stiffness=0.0), "stiffness must be a finite number > 0"),
+        ("BimanualOpenBoxPlace-v0", dict(damping=float("nan")), "damping must be a finite number > 0"),
+        ("BimanualPointPushDoor-v0", dict(stiffness=-5.0), "stiffness"),
+        ("BimanualAdjustBar-v0", dict(mass=0.0), "mass must be a finite number > 0"),
+        ("BimanualAdjustBar-v0", dict(length=0.05), "length must be a finite number > 0.12"),
+        ("BimanualAdjustBar-v0", dict(reward_type="shaped"), "reward_type must be one of"),
+    ],
+)
+def test_bad_arguments_of_the_cooperative_tasks(env_id, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make(env_id, **kwargs)
