@@ -148,6 +148,7 @@ def test_her_replay_buffer_with_collision_penalty():
         (dict(max_episode_steps=0), "max_episode_steps"),
         (dict(render_mode="window"), "render_mode"),
         (dict(scene_kwargs=dict(object_radius=-0.1)), "object_radius"),
+        (dict(scene_kwargs=dict(gripper_init_offset=0.2)), "gripper start squares .* inside the walls"),
     ],
 )
 def test_bad_arguments_raise_clear_errors(kwargs, match):
@@ -200,6 +201,18 @@ def test_reset_sampling_follows_the_appendix():
             centre = env.scene.gripper_start_centre(index)
             assert np.all(np.abs(grip[:2] - centre[:2]) <= 0.2 + 0.01), grip
             assert abs(grip[2] - centre[2]) < 0.01
+
+
+@pytest.mark.parametrize("env_id", ["BimanualPointRearrange-v0", "BimanualPointPushDoor-v0"])
+def test_mass_points_start_inside_the_walls(env_id):
+    env = gym.make(env_id).unwrapped
+    limit = env.scene.table_size / 2 - env.scene.point_radius
+    for seed in range(30):
+        observation, _ = env.reset(seed=seed)
+        positions = observation["robots"][:, :2]
+        assert np.all(np.abs(positions) <= limit + 1e-3), positions
+        # each point on its own side of the centre line, in its start square
+        assert positions[0, 1] < 0 < positions[1, 1]
 
 
 def test_render_rgb_array():

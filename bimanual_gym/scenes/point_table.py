@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import mujoco
 import numpy as np
 
@@ -19,6 +21,9 @@ class PointTableScene(TableScene):
     Same table size and reset sampling as :class:`FetchTableScene`; the plane has no contact with the bodies (they
     move on slide joints), which keeps each step to a handful of analytic sphere contacts. 5 ms physics step,
     8 substeps: the same 40 ms control period as the Fetch scene.
+
+    :param kwargs: table and reset-sampling geometry, see :class:`TableScene`; the start squares default to 30 cm
+        centred 17.5 cm from the centre line and must lie inside the walls
     """
 
     timestep = 0.005
@@ -33,6 +38,21 @@ class PointTableScene(TableScene):
     home_settle_steps = 0
     reset_settle_steps = 0
     camera_config: dict = {"lookat": np.array([0.0, 0.0, 0.0]), "distance": 1.6, "azimuth": 0.0, "elevation": -70.0}
+
+    def __init__(self, **kwargs: Any) -> None:
+        # Smaller start squares than the Fetch scene's 40 cm: a point cannot start in the air beyond the table edge,
+        # and a start inside a wall would push it out of the walled plane. 30 cm squares centred 17.5 cm from the
+        # centre line reach from 2.5 cm off the centre line to the walls' inner faces minus the point radius.
+        super().__init__(**{"gripper_init_size": 0.3, "gripper_init_offset": 0.175, **kwargs})
+        half_y = self.table_size[1] / 2 - self.point_radius
+        far_edge = self.gripper_init_offset + self.gripper_init_size / 2
+        half_x = self.table_size[0] / 2 - self.point_radius
+        if far_edge > half_y + 1e-9 or self.gripper_init_size / 2 > half_x + 1e-9:
+            raise ValueError(
+                f"the gripper start squares (gripper_init_offset={self.gripper_init_offset}, gripper_init_size="
+                f"{self.gripper_init_size}) must lie inside the walls: need gripper_init_offset + gripper_init_size / 2"
+                f" <= {half_y:.3f} m (half the table depth minus the point radius)"
+            )
 
     def make_robots(self) -> list[Robot]:
         return [
