@@ -19,16 +19,22 @@ class BimanualRearrangeEnv(BimanualEnv):
     """Two Fetch robots move ``n_objects`` blocks to their goals on the table (pushing or grasping).
 
     :param n_objects: number of blocks
-    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`; the grippers start 20 cm
-        above the table by default, above the door's knob
+    :param steps_per_object: episode length per block unless ``max_episode_steps`` is given (paper: 50)
+    :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
 
     scene_class: type[TableScene] = FetchTableScene
 
-    def __init__(self, n_objects: int = 2, scene_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        n_objects: int = 2,
+        steps_per_object: int = 50,
+        scene_kwargs: dict[str, Any] | None = None,
+        **kwargs: Any,
+    ) -> None:
         scene = self.scene_class(**(scene_kwargs or {}))
-        super().__init__(scene, Rearrange(scene, n_objects), **kwargs)
+        super().__init__(scene, Rearrange(scene, n_objects, steps_per_object), **kwargs)
 
 
 class BimanualStackTowerEnv(BimanualEnv):
@@ -57,6 +63,7 @@ class BimanualPointRearrangeEnv(BimanualRearrangeEnv):
     """Two mass points push ``n_objects`` discs to their goals on a walled plane: the CPU-cheap Rearrange.
 
     :param n_objects: number of discs
+    :param steps_per_object: episode length per disc unless ``max_episode_steps`` is given
     :param scene_kwargs: table and reset-sampling geometry, see :class:`PointTableScene`
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """

@@ -1,6 +1,9 @@
 """Train DAIR SAC on the two-mass-point Rearrange task with the CPU preset, save the model and report the paper's
 criteria (success, domination, conflict, finish steps) on deterministic evaluation episodes.
 
+The task is ``BimanualPointRearrange-v0`` in its CPU-sized configuration ``sb3_dair.cpu_env_kwargs()`` (one disc,
+12 cm object circle, points starting near the centre, 30 steps per disc).
+
 python examples/train_dair.py                        # the README's main job: 1 disc, minutes on 2 CPU cores
 python examples/train_dair.py --dair-coef 0          # the paper's "Attention" baseline
 python examples/train_dair.py --n-objects 2 --total-timesteps 300000
@@ -23,21 +26,22 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
 import bimanual_gym  # noqa: F401  (registers the envs)
-from sb3_dair import SAC, DairPolicy, cpu_preset
+from sb3_dair import SAC, DairPolicy, cpu_env_kwargs, cpu_preset
 from sb3_dair.callbacks import BimanualMetricsCallback
+from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
 from sb3_dair.evaluation import evaluate_bimanual
 
 
 @dataclass
 class Args:
-    env_id: str = "BimanualPointRearrange-v0"
+    env_id: str = CPU_ENV_ID
     n_objects: int = 1
-    total_timesteps: int = 60_000
-    n_envs: int = 4
+    total_timesteps: int = 90_000
+    n_envs: int = CPU_N_ENVS
     dair_coef: float = 0.05
     embed_dim: int = 64
     seed: int = 0
-    threads: int = 1
+    threads: int = 2
     eval_episodes: int = 50
     output_dir: str = "outputs/dair_point_rearrange"
 
@@ -53,7 +57,7 @@ def main() -> None:
     args = parse_args()
     th.set_num_threads(args.threads)
     output = Path(args.output_dir)
-    env_kwargs = dict(n_objects=args.n_objects)
+    env_kwargs = cpu_env_kwargs(n_objects=args.n_objects)
     env = make_vec_env(args.env_id, n_envs=args.n_envs, env_kwargs=env_kwargs, seed=args.seed)
     preset = cpu_preset(dair_coef=args.dair_coef, policy_kwargs=dict(embed_dim=args.embed_dim))
     model = SAC(DairPolicy, env, seed=args.seed, verbose=0, **preset)

@@ -1,6 +1,15 @@
 """sb3_dair: DAIR (ICLR 2022) for Stable-Baselines3: entity-attention SAC with disentangled-attention regularisation."""
 
-from sb3_dair.dair import SAC, DairPolicy, EntityAttentionNet, cpu_preset, dair_penalty, paper_preset, transfer
+from sb3_dair.dair import (
+    SAC,
+    DairPolicy,
+    EntityAttentionNet,
+    cpu_env_kwargs,
+    cpu_preset,
+    dair_penalty,
+    paper_preset,
+    transfer,
+)
 from sb3_dair.maddpg import MADDPG
 
 __all__ = [
@@ -8,6 +17,7 @@ __all__ = [
     "SAC",
     "DairPolicy",
     "EntityAttentionNet",
+    "cpu_env_kwargs",
     "cpu_preset",
     "dair_penalty",
     "paper_preset",

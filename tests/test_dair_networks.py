@@ -7,6 +7,7 @@ import pytest
 import torch as th
 
 from sb3_dair import SAC, DairPolicy, EntityAttentionNet, dair_penalty
+from sb3_dair.dair.policies import EntityExtractor
 from sb3_dair.dair.testing import FakeEntityGoalEnv
 
 th.set_num_threads(1)
@@ -119,3 +120,19 @@ def test_dair_gradients(dair_coef, share_encoders):
             assert grad == 0, name  # g and h do not influence the attention
         else:
             assert grad > 0, name
+
+
+def test_extractor_tokens_and_input_scale():
+    env = FakeEntityGoalEnv(n_regions=3)
+    obs = {k: th.as_tensor(np.stack([v] * 2)) for k, v in env.observation_space.sample().items()}
+    robots, regions = EntityExtractor(env.observation_space)(obs)
+    th.testing.assert_close(robots, obs["robots"])
+    goal_dim = env.layout.goal_dim
+    th.testing.assert_close(regions[:, :, :goal_dim], obs["achieved_goal"].reshape(2, 3, goal_dim))
+    th.testing.assert_close(regions[:, :, -goal_dim:], obs["desired_goal"].reshape(2, 3, goal_dim))
+    scaled_robots, scaled_regions = EntityExtractor(env.observation_space, input_scale=10.0)(obs)
+    th.testing.assert_close(scaled_robots, 10 * robots)
+    th.testing.assert_close(scaled_regions, 10 * regions)
+    for bad in (0.0, -1.0, float("nan"), "10"):
+        with pytest.raises(ValueError, match="input_scale"):
+            EntityExtractor(env.observation_space, input_scale=bad)

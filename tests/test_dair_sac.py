@@ -1,5 +1,6 @@
 """Smoke, save/load, transfer and misuse tests of sb3_dair.SAC (tiny sizes, sb3-contrib style)."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import stable_baselines3 as sb3
@@ -10,7 +11,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-from sb3_dair import SAC, DairPolicy, cpu_preset, transfer
+from sb3_dair import SAC, DairPolicy, cpu_env_kwargs, cpu_preset, paper_preset, transfer
+from sb3_dair.dair.presets import CPU_ENV_ID
 from sb3_dair.dair.testing import FakeEntityGoalEnv
 
 th.set_num_threads(1)
@@ -23,6 +25,7 @@ VARIANTS = {
     "dair": dict(dair_coef=0.05),
     "attention": dict(dair_coef=0.0),
     "shared": dict(dair_coef=0.05, policy_kwargs=dict(share_encoders=True)),
+    "scaled": dict(dair_coef=0.05, policy_kwargs=dict(features_extractor_kwargs=dict(input_scale=10.0))),
 }
 
 
@@ -68,6 +71,7 @@ def test_save_load_round_trip(variant, tmp_path):
     assert loaded.dair_coef == model.dair_coef and loaded.target_entropy == "auto"
     th.testing.assert_close(loaded.log_ent_coef, model.log_ent_coef)
     assert loaded.policy.actor.net.share_encoders == model.policy.actor.net.share_encoders
+    assert loaded.actor.features_extractor.input_scale == model.actor.features_extractor.input_scale
     loaded.load_replay_buffer(tmp_path / "buffer")
     assert loaded.replay_buffer.size() == model.replay_buffer.size()
     loaded.learn(20, reset_num_timesteps=False)
@@ -119,7 +123,13 @@ def test_presets_and_paper_defaults():
     model = SAC(DairPolicy, FakeEntityGoalEnv(), policy_kwargs=TINY, buffer_size=100)
     assert (model.learning_rate, model.batch_size, model.gamma, model.dair_coef) == (1e-4, 512, 0.98, 0.05)
     preset = cpu_preset(batch_size=32, policy_kwargs=dict(embed_dim=8))
-    assert preset["policy_kwargs"] == dict(embed_dim=8, optimizer_kwargs=dict(fused=True))
+    assert preset["policy_kwargs"] == dict(
+        embed_dim=8, optimizer_kwargs=dict(fused=True), features_extractor_kwargs=dict(input_scale=10.0)
+    )
+    assert paper_preset()["policy_kwargs"]["embed_dim"] == 512
+    env_kwargs = cpu_env_kwargs(n_objects=2, scene_kwargs=dict(object_radius=0.15))
+    assert env_kwargs["scene_kwargs"] == dict(object_radius=0.15, gripper_init_size=0.1, gripper_init_offset=0.12)
+    assert gym.make(CPU_ENV_ID, **env_kwargs).unwrapped.max_episode_steps == 60
     model = SAC(DairPolicy, FakeEntityGoalEnv(max_steps=10), **{**preset, "learning_starts": 20})
     model.learn(40)
     assert model.batch_size == 32

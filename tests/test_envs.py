@@ -146,6 +146,7 @@ def test_her_replay_buffer_with_collision_penalty():
         (dict(collision_penalty=-1.0), "collision_penalty"),
         (dict(distance_threshold=0.0), "distance_threshold"),
         (dict(max_episode_steps=0), "max_episode_steps"),
+        (dict(steps_per_object=0), "steps_per_object must be an integer >= 1"),
         (dict(render_mode="window"), "render_mode"),
         (dict(scene_kwargs=dict(object_radius=-0.1)), "object_radius"),
         (dict(scene_kwargs=dict(gripper_init_offset=0.2)), "gripper start squares .* inside the walls"),
@@ -201,6 +202,12 @@ def test_reset_sampling_follows_the_appendix():
             centre = env.scene.gripper_start_centre(index)
             assert np.all(np.abs(grip[:2] - centre[:2]) <= 0.2 + 0.01), grip
             assert abs(grip[2] - centre[2]) < 0.01
+
+
+def test_episode_length_scales_with_objects():
+    env = gym.make("BimanualPointRearrange-v0", n_objects=3, steps_per_object=30).unwrapped
+    assert env.max_episode_steps == 90
+    assert gym.make("BimanualRearrange-v0", n_objects=2).unwrapped.max_episode_steps == 100  # paper: 50 per object
 
 
 @pytest.mark.parametrize("env_id", ["BimanualPointRearrange-v0", "BimanualPointPushDoor-v0"])

@@ -10,6 +10,8 @@ import pytest
 import yaml
 
 import bimanual_gym
+from sb3_dair import cpu_env_kwargs, cpu_preset
+from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
 from sb3_dair.zoo import CONFIG_ALGOS, check_config, load_entry, register_algos
 from sb3_dair.zoo.config import check_entry, config_algo
 
@@ -61,6 +63,20 @@ def test_paper_files_cover_every_task_at_paper_hyperparameters(path):
         assert entry["train_freq"] == [2, "episode"]
         if ("Box" in env_id or "Door" in env_id) and "Point" not in env_id:  # the Fetch tasks of appendix B
             assert entry["n_timesteps"] == 1e7
+
+
+@pytest.mark.parametrize("stem", ["dair_cpu", "attention_cpu", "sac_mlp_cpu", "maddpg_cpu"])
+def test_cpu_files_follow_the_cpu_preset_and_task(stem):
+    entry = load_entry(CONFIGS / f"{stem}.yml", CPU_ENV_ID)
+    assert entry["env_kwargs"] == cpu_env_kwargs()
+    assert entry["n_envs"] == CPU_N_ENVS
+    preset = cpu_preset()
+    shared = ("learning_rate", "gamma", "tau", "buffer_size", "batch_size", "learning_starts", "gradient_steps")
+    assert {key: entry[key] for key in shared} == {key: preset[key] for key in shared}
+    assert entry["replay_buffer_kwargs"] == preset["replay_buffer_kwargs"]
+    if entry["policy"] == "DairPolicy":
+        assert entry["policy_kwargs"] == preset["policy_kwargs"]
+        assert entry["dair_coef"] == (0.0 if stem == "attention_cpu" else preset["dair_coef"])
 
 
 def test_curriculum_budgets_are_table_4():

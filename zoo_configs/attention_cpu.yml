@@ -1,8 +1,6 @@
-# CPU-sized Attention baseline (dair_cpu.yml with dair_coef 0): the two-mass-point Rearrange with one disc, 4 envs, one gradient
-# step per vectorised step, 64-d encoders, batch 256, lr 1e-3, tau 0.05, fused Adam. About 60k samples reach high
-# success on 2 CPU cores; the curriculum over discs is curriculum_cpu.yml.
+# CPU-sized Attention baseline: dair_cpu.yml with dair_coef 0 (same task configuration, preset and budget).
 BimanualPointRearrange-v0: &attention_cpu
-  n_timesteps: !!float 6e4
+  n_timesteps: !!float 9e4
   n_envs: 4
   policy: DairPolicy
   dair_coef: 0.0
@@ -13,15 +11,17 @@ BimanualPointRearrange-v0: &attention_cpu
   batch_size: 256
   learning_starts: 1000
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   replay_buffer_class: HerReplayBuffer
   replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
-  policy_kwargs: "dict(embed_dim=64, optimizer_kwargs=dict(fused=True))"
+  policy_kwargs: "dict(embed_dim=64, optimizer_kwargs=dict(fused=True), features_extractor_kwargs=dict(input_scale=10.0))"
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   callback:
     - sb3_dair.callbacks.BimanualMetricsCallback
-  env_kwargs:
+  env_kwargs:  # sb3_dair.cpu_env_kwargs(): 12 cm object circle, points start near the centre, 30 steps per disc
     n_objects: 1
+    steps_per_object: 30
+    scene_kwargs: {object_radius: 0.12, gripper_init_size: 0.1, gripper_init_offset: 0.12}
 
 # Two mass points push a door open (CPU-cheap Push with Door); budget not yet measured here.
 BimanualPointPushDoor-v0:

@@ -18,9 +18,9 @@ BOX = mujoco.mjtGeom.mjGEOM_BOX
 class PointTableScene(TableScene):
     """Mass points and discs moving in the plane of the table top, which is walled so nothing leaves it.
 
-    Same table size and object sampling as :class:`FetchTableScene` (smaller gripper start squares); the plane has no contact with the bodies (they
-    move on slide joints), which keeps each step to a handful of analytic sphere contacts. 5 ms physics step,
-    8 substeps: the same 40 ms control period as the Fetch scene.
+    Same table size and object sampling as :class:`FetchTableScene` (smaller gripper start squares); the plane has no
+    contact with the bodies (they move on slide joints), which keeps each step to a handful of analytic sphere
+    contacts. 5 ms physics step, 8 substeps: the same 40 ms control period as the Fetch scene.
 
     :param kwargs: table and reset-sampling geometry, see :class:`TableScene`; the start squares default to 30 cm
         centred 17.5 cm from the centre line and must lie inside the walls

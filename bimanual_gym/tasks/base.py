@@ -76,13 +76,13 @@ class ObjectsTask(Task):
 
     :param scene: the scene to build in
     :param n_objects: number of objects (1..8 in the paper; more are allowed while they fit in the object circle)
+    :param steps_per_object: episode length per object when the env is not given ``max_episode_steps`` (paper: 50)
     """
 
-    steps_per_object = 50
-
-    def __init__(self, scene: TableScene, n_objects: int = 1) -> None:
+    def __init__(self, scene: TableScene, n_objects: int = 1, steps_per_object: int = 50) -> None:
         super().__init__(scene)
         self.n_objects = check_count("n_objects", n_objects)
+        self.steps_per_object = check_count("steps_per_object", steps_per_object)
 
     @property
     def default_max_episode_steps(self) -> int:

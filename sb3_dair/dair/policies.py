@@ -33,19 +33,29 @@ class EntityExtractor(BaseFeaturesExtractor):
     ``region_m = concat(achieved_goal[m], regions[m], desired_goal[m])`` (see :mod:`bimanual_gym.layout`).
     ``M`` is read from the observation itself, so the same module works for any number of regions.
 
+    Every token is multiplied by ``input_scale``. The paper does not say how inputs are normalised; bimanual_gym
+    reports positions in metres (a few tenths on the table) and velocities times the control period (hundredths), so
+    at the default PyTorch initialisation the first layers see tiny inputs. A fixed scale (unlike running
+    normalisation statistics) does not depend on ``M`` and keeps transfer across object counts exact.
+
     :param observation_space: a Dict space following :class:`bimanual_gym.layout.EntityLayout`
+    :param input_scale: factor applied to every token (``cpu_preset()`` uses 10: table positions become O(1))
     """
 
-    def __init__(self, observation_space: spaces.Dict) -> None:
+    def __init__(self, observation_space: spaces.Dict, input_scale: float = 1.0) -> None:
         super().__init__(observation_space, features_dim=1)  # features_dim is unused by the DAIR networks
         self.layout = EntityLayout.from_space(observation_space)
+        if not (isinstance(input_scale, int | float) and np.isfinite(input_scale) and input_scale > 0):
+            raise ValueError(f"input_scale must be a finite number > 0, got {input_scale!r}")
+        self.input_scale = float(input_scale)
 
     def forward(self, observations: dict[str, th.Tensor]) -> tuple[th.Tensor, th.Tensor]:  # type: ignore[override]
         robots, regions = observations["robots"], observations["regions"]
         batch, n_regions = regions.shape[0], regions.shape[1]
         achieved = observations["achieved_goal"].reshape(batch, n_regions, -1)
         desired = observations["desired_goal"].reshape(batch, n_regions, -1)
-        return robots, th.cat([achieved, regions, desired], dim=-1)
+        scale = self.input_scale
+        return robots * scale, th.cat([achieved, regions, desired], dim=-1) * scale
 
 
 class _DairNet(BasePolicy):

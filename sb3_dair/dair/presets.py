@@ -1,10 +1,10 @@
-"""Hyper-parameter presets for :class:`sb3_dair.SAC`.
+"""Hyper-parameter presets for :class:`sb3_dair.SAC`, and the CPU-sized task the CPU preset is measured on.
 
 ``paper_preset()`` is the paper's setting (Adam lr 1e-4, gamma 0.98, buffer 1e6, batch 512, 512-d encoders, HER
-future k=4): GPU work at paper scale. ``cpu_preset()`` is a small, fast setting meant for ``BimanualPointRearrange-v0``
-with one disc on 2 CPU cores; it is *not yet tuned*: measured, 150k env steps (37k updates, ~20 min on a shared 2-core
-machine) reached only 0.06 deterministic success (see ``docs/dair.md``). Both return plain keyword dicts for
-``SAC(DairPolicy, env, **preset)``; any key can be overridden through the keyword arguments.
+future k=4): GPU work at paper scale. ``cpu_preset()`` is a small, fast setting for 2 CPU cores, meant for
+``BimanualPointRearrange-v0`` in the configuration ``cpu_env_kwargs()`` with 4 parallel envs (measurements in
+``docs/dair.md``). The presets return plain keyword dicts for ``SAC(DairPolicy, env, **preset)``; any key can be
+overridden through the keyword arguments.
 """
 
 from __future__ import annotations
@@ -14,22 +14,30 @@ from typing import Any
 from stable_baselines3 import HerReplayBuffer
 
 HER_KWARGS = dict(n_sampled_goal=4, goal_selection_strategy="future")
+#: the env the CPU preset is sized for (with ``cpu_env_kwargs()`` and ``CPU_N_ENVS`` envs)
+CPU_ENV_ID = "BimanualPointRearrange-v0"
+CPU_N_ENVS = 4
+#: the paper does not say how inputs are normalised; x10 brings table positions (metres) to O(1), see EntityExtractor
+INPUT_SCALE = 10.0
 
 
 def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``base`` updated with ``overrides``; dict values (``policy_kwargs``, ``scene_kwargs``, ...) are updated one
+    level deep instead of replaced."""
     merged = dict(base)
     for key, value in overrides.items():
-        if key in ("policy_kwargs", "replay_buffer_kwargs") and isinstance(value, dict):
-            merged[key] = {**merged.get(key, {}), **value}
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = {**merged[key], **value}
         else:
             merged[key] = value
     return merged
 
 
 def paper_preset(**overrides: Any) -> dict[str, Any]:
-    """The paper's hyper-parameters (section 5 and appendix), with HER ``future`` k=4.
+    """The paper's hyper-parameters (section 5 and appendix), with HER ``future`` k=4 and the input scale of
+    :data:`INPUT_SCALE` (a choice of ours: the paper is silent on input normalisation).
 
-    :param overrides: keyword arguments replacing (``policy_kwargs``/``replay_buffer_kwargs``: updating) the preset
+    :param overrides: keyword arguments replacing (dict values: updating) the preset
     :return: keyword arguments for :class:`sb3_dair.SAC`
     """
     base = dict(
@@ -40,19 +48,20 @@ def paper_preset(**overrides: Any) -> dict[str, Any]:
         dair_coef=0.05,
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=dict(HER_KWARGS),
-        policy_kwargs=dict(embed_dim=512),
+        policy_kwargs=dict(embed_dim=512, features_extractor_kwargs=dict(input_scale=INPUT_SCALE)),
     )
     return _merge(base, overrides)
 
 
 def cpu_preset(**overrides: Any) -> dict[str, Any]:
-    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, fused Adam.
+    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, inputs x10, fused Adam.
 
-    Meant for ``BimanualPointRearrange-v0`` with few discs and 4 parallel envs (one gradient step per vectorised env
-    step, i.e. per 4 transitions). Differences from the paper are deliberate, for speed: a 10x higher learning rate,
-    8x narrower encoders, half the batch, the HER-paper target smoothing ``tau=0.05`` and a 2e5 buffer.
+    Meant for ``CPU_ENV_ID`` with ``cpu_env_kwargs()`` and ``CPU_N_ENVS`` = 4 parallel envs: two gradient steps per
+    vectorised env step, i.e. one update per two transitions. Differences from the paper are deliberate, for speed:
+    a 10x higher learning rate, 8x narrower encoders, half the batch, the HER-paper target smoothing ``tau=0.05`` and
+    a 2e5 buffer.
 
-    :param overrides: keyword arguments replacing (``policy_kwargs``/``replay_buffer_kwargs``: updating) the preset
+    :param overrides: keyword arguments replacing (dict values: updating) the preset
     :return: keyword arguments for :class:`sb3_dair.SAC`
     """
     base = dict(
@@ -63,10 +72,30 @@ def cpu_preset(**overrides: Any) -> dict[str, Any]:
         tau=0.05,
         learning_starts=1_000,
         train_freq=1,
-        gradient_steps=1,
+        gradient_steps=2,
         dair_coef=0.05,
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=dict(HER_KWARGS),
-        policy_kwargs=dict(embed_dim=64, optimizer_kwargs=dict(fused=True)),
+        policy_kwargs=dict(
+            embed_dim=64, optimizer_kwargs=dict(fused=True), features_extractor_kwargs=dict(input_scale=INPUT_SCALE)
+        ),
+    )
+    return _merge(base, overrides)
+
+
+def cpu_env_kwargs(**overrides: Any) -> dict[str, Any]:
+    """The CPU-sized configuration of ``BimanualPointRearrange-v0`` that ``cpu_preset()`` is measured on.
+
+    One disc; objects and goals in a 12 cm circle (paper: 20 cm); each point starts in a 10 cm square centred 12 cm
+    from the table centre on its side (default: 30 cm squares 17.5 cm out), so a random point touches the disc often;
+    30 steps per disc (paper: 50). Same table, physics, reward and 5 cm success threshold as the default task.
+
+    :param overrides: keyword arguments of the env replacing (``scene_kwargs``: updating) this configuration
+    :return: keyword arguments for ``gym.make(CPU_ENV_ID, **kwargs)``
+    """
+    base = dict(
+        n_objects=1,
+        steps_per_object=30,
+        scene_kwargs=dict(object_radius=0.12, gripper_init_size=0.1, gripper_init_offset=0.12),
     )
     return _merge(base, overrides)
