@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 import bimanual_gym
-from sb3_dair import cpu_env_kwargs, cpu_preset
+from sb3_dair import cpu_env_kwargs, cpu_preset, paper_preset
 from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
 from sb3_dair.zoo import CONFIG_ALGOS, check_config, load_entry, register_algos
 from sb3_dair.zoo.config import check_entry, config_algo
@@ -61,6 +61,8 @@ def test_paper_files_cover_every_task_at_paper_hyperparameters(path):
         )
         assert entry["replay_buffer_kwargs"] == dict(n_sampled_goal=4, goal_selection_strategy="future")
         assert entry["train_freq"] == [2, "episode"]
+        if entry["policy"] == "DairPolicy":
+            assert entry["policy_kwargs"] == paper_preset()["policy_kwargs"]
         if ("Box" in env_id or "Door" in env_id) and "Point" not in env_id:  # the Fetch tasks of appendix B
             assert entry["n_timesteps"] == 1e7
 

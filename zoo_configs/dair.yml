@@ -1,7 +1,8 @@
 # DAIR (ICLR 2022) at the paper's hyper-parameters (section 5, appendix B): Adam lr 1e-4, gamma 0.98, buffer 1e6,
 # batch 512, HER `future` with k=4, an update after every two episodes. Paper scale is GPU work; dair_cpu.yml runs on
 # CPUs. Update schedule: train_freq [2, episode] with 40 gradient steps, the n_batches=40 per two-episode cycle of the
-# HER baselines whose replay setting the paper follows (docs/zoo.md explains the choice).
+# HER baselines whose replay setting the paper follows (docs/zoo.md explains the choice). Inputs x10 as in
+# sb3_dair.paper_preset (the paper does not say how inputs are normalised).
 # Stack Tower and Rearrange are trained with the curriculum of Table 4 (curriculum.yml, python -m sb3_dair.curriculum);
 # their entries here are the first stage (one object, informative reward).
 BimanualRearrange-v0: &dair
@@ -16,7 +17,7 @@ BimanualRearrange-v0: &dair
   gradient_steps: 40
   replay_buffer_class: HerReplayBuffer
   replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
-  policy_kwargs: "dict(embed_dim=512)"
+  policy_kwargs: "dict(embed_dim=512, features_extractor_kwargs=dict(input_scale=10.0))"
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   callback:
     - sb3_dair.callbacks.BimanualMetricsCallback
