@@ -36,7 +36,7 @@ from sb3_dair.evaluation import evaluate_bimanual
 class Args:
     env_id: str = CPU_ENV_ID
     n_objects: int = 1
-    total_timesteps: int = 90_000
+    total_timesteps: int = 120_000
     n_envs: int = CPU_N_ENVS
     dair_coef: float = 0.05
     embed_dim: int = 64

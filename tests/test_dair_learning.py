@@ -1,4 +1,4 @@
-"""Learning test: DAIR SAC with the CPU preset solves the CPU-sized BimanualPointRearrange-v0 (slow: ~15 minutes)."""
+"""Learning test: DAIR SAC with the CPU preset solves the CPU-sized BimanualPointRearrange-v0 (slow: ~15-20 minutes)."""
 
 import gymnasium as gym
 import pytest
@@ -14,10 +14,10 @@ pytest.importorskip("bimanual_gym")
 
 @pytest.mark.slow
 def test_dair_learns_cpu_sized_point_rearrange():
-    # docs/dair.md: measured 0.84 (seed 0) and 0.60 (seed 1) deterministic success after 90k steps.
+    # docs/dair.md: seeds 2 and 3 measured 0.9 deterministic success after 120k steps (0.6-0.84 after 90k).
     th.set_num_threads(2)
     env = make_vec_env(CPU_ENV_ID, n_envs=CPU_N_ENVS, env_kwargs=cpu_env_kwargs(), seed=0)
     model = SAC(DairPolicy, env, seed=0, **cpu_preset())
-    model.learn(90_000)
+    model.learn(120_000)
     summary = evaluate_bimanual(model, gym.make(CPU_ENV_ID, **cpu_env_kwargs()), 50, seed=10_000)
     assert summary["success_rate"] >= 0.7, summary

@@ -1,6 +1,6 @@
 # CPU-sized Attention baseline: dair_cpu.yml with dair_coef 0 (same task configuration, preset and budget).
 BimanualPointRearrange-v0: &attention_cpu
-  n_timesteps: !!float 9e4
+  n_timesteps: !!float 1.2e5
   n_envs: 4
   policy: DairPolicy
   dair_coef: 0.0

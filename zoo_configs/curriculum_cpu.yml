@@ -4,6 +4,6 @@
 BimanualPointRearrange-v0:
   eval_episodes: 50
   stages:
-    - {n_objects: 1, n_timesteps: !!float 9e4, success_threshold: 0.9}
+    - {n_objects: 1, n_timesteps: !!float 1.2e5, success_threshold: 0.9}
     - {n_objects: 2, n_timesteps: !!float 2e5, success_threshold: 0.9}
     - {n_objects: 3, n_timesteps: !!float 4e5}

@@ -1,9 +1,9 @@
 # CPU-sized DAIR (sb3_dair.cpu_preset and cpu_env_kwargs, docs/dair.md): the two-mass-point Rearrange with one disc in
 # its CPU-sized configuration, 4 envs, two gradient steps per vectorised step, 64-d encoders, inputs x10, batch 256,
-# lr 1e-3, tau 0.05, fused Adam. Measured on 2 CPU cores: 80-90k samples (about 15 min) reach high success (docs/dair.md);
+# lr 1e-3, tau 0.05, fused Adam. Measured on 2 CPU cores: 120k samples reach 0.9 deterministic success (docs/dair.md);
 # the curriculum over discs is curriculum_cpu.yml.
 BimanualPointRearrange-v0: &dair_cpu
-  n_timesteps: !!float 9e4
+  n_timesteps: !!float 1.2e5
   n_envs: 4
   policy: DairPolicy
   dair_coef: 0.05

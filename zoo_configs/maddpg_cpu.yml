@@ -1,7 +1,7 @@
 # CPU-sized MADDPG+MLP baseline ("maddpg"): the settings and task of dair_cpu.yml with a [64, 64]
 # MultiInputPolicy on raw (unscaled) observations.
 BimanualPointRearrange-v0: &maddpg_cpu
-  n_timesteps: !!float 9e4
+  n_timesteps: !!float 1.2e5
   n_envs: 4
   policy: MultiInputPolicy
   learning_rate: !!float 1e-3
