@@ -1,4 +1,4 @@
-"""Learning test: DAIR SAC with the CPU preset solves the CPU-sized BimanualPointRearrange-v0 (slow: ~15-20 minutes)."""
+"""Learning test: DAIR SAC with the CPU preset solves the CPU-sized BimanualPointRearrange-v0 (slow: ~20 minutes)."""
 
 import gymnasium as gym
 import pytest
@@ -14,7 +14,7 @@ pytest.importorskip("bimanual_gym")
 
 @pytest.mark.slow
 def test_dair_learns_cpu_sized_point_rearrange():
-    # docs/dair.md: seeds 2 and 3 measured 0.9 deterministic success after 120k steps (0.6-0.84 after 90k).
+    # docs/dair.md: this run (the README main job, seed 0) measured 0.94 deterministic success; seeds 2, 3: 0.9.
     th.set_num_threads(2)
     env = make_vec_env(CPU_ENV_ID, n_envs=CPU_N_ENVS, env_kwargs=cpu_env_kwargs(), seed=0)
     model = SAC(DairPolicy, env, seed=0, **cpu_preset())
