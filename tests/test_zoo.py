@@ -127,7 +127,7 @@ def test_launcher_trains_dair_and_enjoy_record_video_load_it(tmp_path):
         "--exp-id", "1", "-n", "60", "--no-render", "--num-threads", "1",
         cwd=tmp_path,
     )  # fmt: skip
-    assert "Episode Length 50" in result.stdout
+    assert f"Episode Length {cpu_env_kwargs()['steps_per_object']}" in result.stdout  # the CPU-sized task, 1 disc
 
     # record_video reads the env_kwargs (n_objects) from args.yml, where ZooExperimentManager records them
     zoo("record_video", "--algo", "dair", "--env", ENV, "-f", str(tmp_path / "logs"), "--exp-id", "1", "-n", "10",
