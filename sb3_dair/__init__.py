@@ -1,6 +1,8 @@
 """sb3_dair: DAIR (ICLR 2022) for Stable-Baselines3: entity-attention SAC with disentangled-attention regularisation."""
 
 from sb3_dair.dair import (
+    CPU_ENV_ID,
+    CPU_N_ENVS,
     SAC,
     DairPolicy,
     EntityAttentionNet,
@@ -13,6 +15,8 @@ from sb3_dair.dair import (
 from sb3_dair.maddpg import MADDPG
 
 __all__ = [
+    "CPU_ENV_ID",
+    "CPU_N_ENVS",
     "MADDPG",
     "SAC",
     "DairPolicy",

@@ -133,6 +133,7 @@ def test_extractor_tokens_and_input_scale():
     scaled_robots, scaled_regions = EntityExtractor(env.observation_space, input_scale=10.0)(obs)
     th.testing.assert_close(scaled_robots, 10 * robots)
     th.testing.assert_close(scaled_regions, 10 * regions)
-    for bad in (0.0, -1.0, float("nan"), "10"):
+    assert EntityExtractor(env.observation_space, input_scale=np.float32(10)).input_scale == 10.0
+    for bad in (0.0, -1.0, float("nan"), "10", True):
         with pytest.raises(ValueError, match="input_scale"):
             EntityExtractor(env.observation_space, input_scale=bad)

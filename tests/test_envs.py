@@ -150,6 +150,8 @@ def test_her_replay_buffer_with_collision_penalty():
         (dict(render_mode="window"), "render_mode"),
         (dict(scene_kwargs=dict(object_radius=-0.1)), "object_radius"),
         (dict(scene_kwargs=dict(gripper_init_offset=0.2)), "gripper start squares .* inside the walls"),
+        (dict(scene_kwargs=dict(gripper_init_offset=0.1, gripper_init_size=0.3)), "gripper start squares"),
+        (dict(scene_kwargs=dict(gripper_init_size=1.2, gripper_init_offset=0.7)), "gripper start squares"),
     ],
 )
 def test_bad_arguments_raise_clear_errors(kwargs, match):
@@ -218,8 +220,9 @@ def test_mass_points_start_inside_the_walls(env_id):
         observation, _ = env.reset(seed=seed)
         positions = observation["robots"][:, :2]
         assert np.all(np.abs(positions) <= limit + 1e-3), positions
-        # each point on its own side of the centre line, in its start square
-        assert positions[0, 1] < 0 < positions[1, 1]
+        for index, position in enumerate(positions):  # in its own start square
+            centre = env.scene.gripper_start_centre(index)
+            assert np.all(np.abs(position - centre) <= env.scene.gripper_init_size / 2 + 1e-3), (index, position)
 
 
 def test_render_rgb_array():

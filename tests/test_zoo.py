@@ -1,5 +1,6 @@
 """RL Zoo integration: config files, the launcher (train / enjoy / Optuna search) in subprocesses."""
 
+import argparse
 import csv
 import os
 import subprocess
@@ -14,6 +15,7 @@ from sb3_dair import cpu_env_kwargs, cpu_preset, paper_preset
 from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
 from sb3_dair.zoo import CONFIG_ALGOS, check_config, load_entry, register_algos
 from sb3_dair.zoo.config import check_entry, config_algo
+from sb3_dair.zoo.experiment import ZooExperimentManager
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "zoo_configs"
@@ -103,6 +105,16 @@ def test_check_catches_typos(typo):
     entry = {**yaml.safe_load((CONFIGS / "dair_cpu.yml").read_text())[ENV], **typo}
     assert check_entry("dair", ENV, entry) != []
     assert check_entry("dair", "BimanualNoSuchTask-v0", entry) != []
+
+
+def test_command_line_env_kwargs_update_the_config(tmp_path):
+    manager = ZooExperimentManager(
+        argparse.Namespace(), "dair", ENV, str(tmp_path), env_kwargs={"n_objects": 2},
+        config=str(CONFIGS / "dair_cpu.yml"),
+    )  # fmt: skip
+    hyperparams, saved = manager.read_hyperparameters()
+    assert hyperparams["env_kwargs"] == saved["env_kwargs"] == cpu_env_kwargs(n_objects=2)
+    assert manager.env_kwargs == {"n_objects": 2}
 
 
 def test_launcher_trains_dair_and_enjoy_record_video_load_it(tmp_path):

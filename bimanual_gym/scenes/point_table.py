@@ -44,14 +44,15 @@ class PointTableScene(TableScene):
         # and a start inside a wall would push it out of the walled plane. 30 cm squares centred 17.5 cm from the
         # centre line reach from 2.5 cm off the centre line to the walls' inner faces minus the point radius.
         super().__init__(**{"gripper_init_size": 0.3, "gripper_init_offset": 0.175, **kwargs})
-        half_y = self.table_size[1] / 2 - self.point_radius
-        far_edge = self.gripper_init_offset + self.gripper_init_size / 2
-        half_x = self.table_size[0] / 2 - self.point_radius
-        if far_edge > half_y + 1e-9 or self.gripper_init_size / 2 > half_x + 1e-9:
+        half_x, half_y = self.table_size / 2 - self.point_radius
+        half_size, tol = self.gripper_init_size / 2, 1e-9
+        near_edge, far_edge = self.gripper_init_offset - half_size, self.gripper_init_offset + half_size
+        if far_edge > half_y + tol or half_size > half_x + tol or near_edge < self.point_radius - tol:
             raise ValueError(
                 f"the gripper start squares (gripper_init_offset={self.gripper_init_offset}, gripper_init_size="
-                f"{self.gripper_init_size}) must lie inside the walls: need gripper_init_offset + gripper_init_size / 2"
-                f" <= {half_y:.3f} m (half the table depth minus the point radius)"
+                f"{self.gripper_init_size}) must lie inside the walls and apart: need gripper_init_offset + "
+                f"gripper_init_size / 2 <= {half_y:.3f} m, gripper_init_size / 2 <= {half_x:.3f} m (half the table "
+                f"minus the point radius) and gripper_init_offset - gripper_init_size / 2 >= {self.point_radius} m"
             )
 
     def make_robots(self) -> list[Robot]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -45,7 +46,8 @@ class EntityExtractor(BaseFeaturesExtractor):
     def __init__(self, observation_space: spaces.Dict, input_scale: float = 1.0) -> None:
         super().__init__(observation_space, features_dim=1)  # features_dim is unused by the DAIR networks
         self.layout = EntityLayout.from_space(observation_space)
-        if not (isinstance(input_scale, int | float) and np.isfinite(input_scale) and input_scale > 0):
+        valid = isinstance(input_scale, numbers.Real) and not isinstance(input_scale, bool)
+        if not (valid and np.isfinite(input_scale) and input_scale > 0):
             raise ValueError(f"input_scale must be a finite number > 0, got {input_scale!r}")
         self.input_scale = float(input_scale)
 

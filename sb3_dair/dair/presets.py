@@ -23,7 +23,9 @@ INPUT_SCALE = 10.0
 
 def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     """``base`` updated with ``overrides``; dict values (``policy_kwargs``, ``scene_kwargs``, ...) are updated one
-    level deep instead of replaced."""
+    level deep instead of replaced: dicts inside them (``optimizer_kwargs``, ``features_extractor_kwargs``) are
+    replaced whole, so ``policy_kwargs=dict(features_extractor_kwargs={})`` drops the input scale and a custom
+    ``features_extractor_class`` needs its own ``features_extractor_kwargs``."""
     merged = dict(base)
     for key, value in overrides.items():
         if isinstance(value, dict) and isinstance(merged.get(key), dict):

@@ -26,9 +26,21 @@ class ZooExperimentManager(ExperimentManager):
       objects through :func:`sb3_dair.transfer` (weights, optimiser states and temperatures carried, empty replay
       buffer): one curriculum stage (``-i stage1.zip --env-kwargs n_objects:2``). With the same number of objects it
       is rl_zoo3's usual continuation (replay buffer included when saved);
+    - merges ``--env-kwargs`` into the config's ``env_kwargs`` (the command line wins key by key) where rl_zoo3
+      replaces them, so that ``--env-kwargs n_objects:2`` keeps the rest of the task configuration (e.g. the
+      CPU-sized geometry of ``zoo_configs/*_cpu.yml``);
     - gives the evaluation env the config's ``env_kwargs`` and records them in ``args.yml`` (read by
       ``record_video``), where rl_zoo3 2.9 only uses those of the command line.
     """
+
+    def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        command_line, self.env_kwargs = self.env_kwargs, {}  # keep rl_zoo3 from replacing the config's env_kwargs
+        hyperparams, saved_hyperparams = super().read_hyperparameters()
+        self.env_kwargs = command_line
+        if command_line:
+            merged = {**(hyperparams.get("env_kwargs") or {}), **command_line}
+            hyperparams["env_kwargs"] = saved_hyperparams["env_kwargs"] = merged
+        return hyperparams, saved_hyperparams
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
         processed = super()._preprocess_hyperparams(hyperparams)
