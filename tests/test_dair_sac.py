@@ -92,6 +92,19 @@ def test_transfer_across_object_counts(target_m, tmp_path):
     moved.learn(50)  # curriculum: keep training on the new object count
 
 
+def test_transfer_keeps_the_input_scale(tmp_path):
+    model = tiny_model(FakeEntityGoalEnv(n_regions=2, max_steps=10), **VARIANTS["scaled"])
+    model.save(tmp_path / "m2")
+    target_env = FakeEntityGoalEnv(n_regions=3, max_steps=10)
+    moved = transfer(tmp_path / "m2", target_env)
+    assert moved.actor.features_extractor.input_scale == 10.0
+    assert moved.critic_target.features_extractor.input_scale == 10.0
+    obs = {k: np.stack([v] * 2) for k, v in target_env.observation_space.sample().items()}
+    unscaled = transfer(tmp_path / "m2", target_env)
+    unscaled.actor.features_extractor.input_scale = 1.0
+    assert not np.allclose(moved.get_attention(obs), unscaled.get_attention(obs))  # the scale is really applied
+
+
 @pytest.mark.parametrize(
     ("env_kwargs", "message"),
     [(dict(n_agents=3), "n_robots"), (dict(action_dim=3), "action space")],
