@@ -13,8 +13,7 @@ import gymnasium as gym
 import torch
 
 import bimanual_gym  # noqa: F401  (registers the envs)
-from sb3_dair import cpu_env_kwargs
-from sb3_dair.dair.presets import CPU_ENV_ID
+from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.evaluation import load_model, run_episode
 from sb3_dair.plots import plot_attention_episode, plot_attention_step
 

@@ -13,8 +13,7 @@ import torch
 
 import bimanual_gym  # noqa: F401  (registers the envs)
 from bimanual_gym.metrics import summarize
-from sb3_dair import cpu_env_kwargs
-from sb3_dair.dair.presets import CPU_ENV_ID
+from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.evaluation import evaluate_episodes, load_model
 
 torch.set_num_threads(1)

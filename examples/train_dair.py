@@ -26,9 +26,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
 import bimanual_gym  # noqa: F401  (registers the envs)
-from sb3_dair import SAC, DairPolicy, cpu_env_kwargs, cpu_preset
+from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, cpu_preset
 from sb3_dair.callbacks import BimanualMetricsCallback
-from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
 from sb3_dair.evaluation import evaluate_bimanual
 
 

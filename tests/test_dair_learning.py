@@ -5,8 +5,7 @@ import pytest
 import torch as th
 from stable_baselines3.common.env_util import make_vec_env
 
-from sb3_dair import SAC, DairPolicy, cpu_env_kwargs, cpu_preset
-from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
+from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, cpu_preset
 from sb3_dair.evaluation import evaluate_bimanual
 
 pytest.importorskip("bimanual_gym")

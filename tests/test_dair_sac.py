@@ -11,8 +11,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-from sb3_dair import SAC, DairPolicy, cpu_env_kwargs, cpu_preset, paper_preset, transfer
-from sb3_dair.dair.presets import CPU_ENV_ID
+from sb3_dair import CPU_ENV_ID, SAC, DairPolicy, cpu_env_kwargs, cpu_preset, paper_preset, transfer
 from sb3_dair.dair.testing import FakeEntityGoalEnv
 
 th.set_num_threads(1)

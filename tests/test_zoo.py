@@ -11,8 +11,7 @@ import pytest
 import yaml
 
 import bimanual_gym
-from sb3_dair import cpu_env_kwargs, cpu_preset, paper_preset
-from sb3_dair.dair.presets import CPU_ENV_ID, CPU_N_ENVS
+from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, cpu_env_kwargs, cpu_preset, paper_preset
 from sb3_dair.zoo import CONFIG_ALGOS, check_config, load_entry, register_algos
 from sb3_dair.zoo.config import check_entry, config_algo
 from sb3_dair.zoo.experiment import ZooExperimentManager

@@ -56,8 +56,10 @@ class EntityExtractor(BaseFeaturesExtractor):
         batch, n_regions = regions.shape[0], regions.shape[1]
         achieved = observations["achieved_goal"].reshape(batch, n_regions, -1)
         desired = observations["desired_goal"].reshape(batch, n_regions, -1)
-        scale = self.input_scale
-        return robots * scale, th.cat([achieved, regions, desired], dim=-1) * scale
+        tokens = th.cat([achieved, regions, desired], dim=-1)
+        if self.input_scale == 1.0:  # five extractor calls per gradient step: skip two no-op multiplies
+            return robots, tokens
+        return robots * self.input_scale, tokens * self.input_scale
 
 
 class _DairNet(BasePolicy):
