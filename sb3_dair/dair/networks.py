@@ -27,8 +27,9 @@ Choices the paper leaves open (also listed in ``docs/dair.md``):
 * the critic's ``other`` encoder sees the other agents' states only, not their actions (the paper's ``Q_i(s, a_i)``).
 
 The action-independent encodings (other agents, regions) are computed once per forward call for all heads in
-batched ops (``encode_context``), separately from the action-dependent own encoding; they are not cached across calls
-because SB3's update order changes the critic's weights between its two calls on the same observations.
+batched ops, separately from the action-dependent own encoding; they are not cached across calls because SB3's
+update order changes the critic's weights between its two calls on the same observations. The region tokens, the same
+for every head, enter the first region layer once (no per-head copy).
 """
 
 from __future__ import annotations
@@ -39,68 +40,7 @@ import torch as th
 from torch import nn
 from torch.nn import functional as F
 
-
-class StackedLinear(nn.Module):
-    """``S`` independent linear layers applied in one ``baddbmm``: ``(S, L, in) -> (S, L, out)``.
-
-    :param n_stack: number of independent layers ``S``
-    :param in_features: input width
-    :param out_features: output width
-    :param bias: whether the layers have a bias
-    """
-
-    def __init__(self, n_stack: int, in_features: int, out_features: int, bias: bool = True) -> None:
-        super().__init__()
-        self.n_stack, self.in_features, self.out_features = n_stack, in_features, out_features
-        self.weight = nn.Parameter(th.empty(n_stack, in_features, out_features))
-        self.bias = nn.Parameter(th.empty(n_stack, 1, out_features)) if bias else None
-        self.reset_parameters()
-
-    def reset_parameters(self) -> None:
-        # Same distribution as torch.nn.Linear's default initialisation.
-        bound = 1.0 / math.sqrt(self.in_features)
-        nn.init.uniform_(self.weight, -bound, bound)
-        if self.bias is not None:
-            nn.init.uniform_(self.bias, -bound, bound)
-
-    def forward(self, x: th.Tensor) -> th.Tensor:
-        if self.bias is None:
-            return th.bmm(x, self.weight)
-        return th.baddbmm(self.bias, x, self.weight)
-
-    def extra_repr(self) -> str:
-        return f"n_stack={self.n_stack}, in_features={self.in_features}, out_features={self.out_features}"
-
-
-class StackedMLP(nn.Module):
-    """``S`` independent 2-layer MLPs ``in -> hidden -> out`` (activation after the first layer, optionally the last).
-
-    :param n_stack: number of independent MLPs
-    :param in_features: input width
-    :param hidden: hidden width
-    :param out_features: output width
-    :param activation_fn: activation class
-    :param last_activation: apply the activation after the output layer too
-    """
-
-    def __init__(
-        self,
-        n_stack: int,
-        in_features: int,
-        hidden: int,
-        out_features: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        last_activation: bool = False,
-    ) -> None:
-        super().__init__()
-        self.fc1 = StackedLinear(n_stack, in_features, hidden)
-        self.fc2 = StackedLinear(n_stack, hidden, out_features)
-        self.act = activation_fn()
-        self.last_activation = last_activation
-
-    def forward(self, x: th.Tensor) -> th.Tensor:
-        x = self.fc2(self.act(self.fc1(x)))
-        return self.act(x) if self.last_activation else x
+from sb3_dair.common.stacked import StackedLinear, StackedMLP
 
 
 def _others_index(n_agents: int) -> th.Tensor:
@@ -174,48 +114,55 @@ class EntityAttentionNet(nn.Module):
         self.h = StackedMLP(n_heads, embed_dim, head_dim, out_dim, activation_fn)
         self.register_buffer("others_index", _others_index(n_agents), persistent=False)
         self._global_index_cache: dict[int, th.Tensor] = {}
+        self.logit_scale = 1.0 / math.sqrt(self.attention_dim)
 
     # -- helpers -----------------------------------------------------------------------------------------------------
-    def _encode(self, mlp: StackedMLP | StackedLinear, x: th.Tensor) -> th.Tensor:
-        """Apply a per-head (or shared) stacked module to ``x`` of shape ``(K, N, L, in)`` -> ``(K * N, L, out)``."""
-        k, n, length, width = x.shape
-        if self.share_encoders:
-            return mlp(x.reshape(k, n * length, width)).reshape(k * n, length, -1)
-        return mlp(x.reshape(k * n, length, width))
+    def _per_agent(self, module: StackedMLP | StackedLinear, x: th.Tensor) -> th.Tensor:
+        """Apply a per-head (shared: per-copy) stacked module to per-agent inputs ``x`` ``(N, L, in)``, the same for
+        every copy, giving ``(K, N, L, out)``."""
+        n_agents, length, width = x.shape
+        k = self.n_copies
+        if self.share_encoders:  # one stack per copy sees the rows of all agents
+            return module(x.reshape(n_agents * length, width)).view(k, n_agents, length, -1)
+        if k > 1:
+            x = x.repeat(k, 1, 1)
+        return module(x).view(k, n_agents, length, -1)
+
+    def _per_head(self, module: StackedLinear, x: th.Tensor) -> th.Tensor:
+        """Apply a per-head (shared: per-copy) stacked module to ``x`` ``(K, N, L, in)`` -> ``(K, N, L, out)``."""
+        k, n_agents, length, width = x.shape
+        rows = n_agents * length if self.share_encoders else length
+        return module(x.reshape(-1, rows, width)).view(k, n_agents, length, -1)
+
+    def _encode_regions(self, regions: th.Tensor) -> th.Tensor:
+        """Region encodings ``(K, N, B, M, d)`` (shared encoders: ``(K, 1, B, M, d)``, broadcast over agents)."""
+        batch, n_regions, width = regions.shape
+        heads = 1 if self.share_encoders else self.n_agents
+        # A 2-D input is the same for every stack: no per-head copy of the region tokens.
+        encoded = self.region_encoder(regions.reshape(batch * n_regions, width))
+        return encoded.view(self.n_copies, heads, batch, n_regions, -1)
+
+    def _encode_others(self, robots: th.Tensor) -> th.Tensor:
+        """Encodings of the other agents ``(K, N, B, N - 1, d)``; row ``i`` lists the agents ``j != i`` in order."""
+        batch, n_agents, width = robots.shape
+        others = robots[:, self.others_index].transpose(0, 1).reshape(n_agents, batch * (n_agents - 1), width)
+        return self._per_agent(self.other_encoder, others).view(self.n_copies, n_agents, batch, n_agents - 1, -1)
 
     def global_index(self, n_regions: int, device: th.device) -> th.Tensor:
+        """``(N, E)`` gather index from head ``i``'s entity order ``[i, others, regions]`` to the global one."""
         key = n_regions
         if key not in self._global_index_cache or self._global_index_cache[key].device != device:
             self._global_index_cache[key] = _to_global_index(self.n_agents, n_regions).to(device)
         return self._global_index_cache[key]
 
-    def encode_context(self, robots: th.Tensor, regions: th.Tensor) -> th.Tensor:
-        """Action-independent encodings: other agents and regions, ``(S, B, N - 1 + M, embed_dim)``.
-
-        :param robots: ``(B, N, robot_dim)``
-        :param regions: region tokens ``(B, M, region_dim)``
-        """
-        batch, n_agents, _ = robots.shape
-        k, n_regions = self.n_copies, regions.shape[1]
-        parts = []
-        if self.other_encoder is not None:
-            others = robots[:, self.others_index]  # (B, N, N - 1, robot_dim)
-            others = others.transpose(0, 1).reshape(1, n_agents, batch * (n_agents - 1), -1).expand(k, -1, -1, -1)
-            parts.append(self._encode(self.other_encoder, others).reshape(k * n_agents, batch, n_agents - 1, -1))
-        flat_regions = regions.reshape(1, 1, batch * n_regions, -1)
-        if self.share_encoders:
-            enc = self.region_encoder(flat_regions.reshape(1, batch * n_regions, -1).expand(k, -1, -1))
-            enc = enc.reshape(k, 1, batch, n_regions, -1).expand(-1, n_agents, -1, -1, -1)
-            parts.append(enc.reshape(k * n_agents, batch, n_regions, -1))
-        else:
-            enc = self.region_encoder(flat_regions.reshape(1, batch * n_regions, -1).expand(k * n_agents, -1, -1))
-            parts.append(enc.reshape(k * n_agents, batch, n_regions, -1))
-        return th.cat(parts, dim=2)
-
     def forward(
         self, robots: th.Tensor, regions: th.Tensor, own_extra: th.Tensor | None = None
     ) -> tuple[th.Tensor, th.Tensor]:
         """Run all heads.
+
+        The entity groups (own, other agents, regions) stay separate tensors: the attention logits and the weighted
+        sum are computed group by group, so the ``(S, B, E, d)`` token tensor is never assembled (on a CPU these
+        copies cost as much as the matmuls).
 
         :param robots: ``(B, N, robot_dim)``
         :param regions: region tokens ``(B, M, region_dim)``
@@ -223,31 +170,35 @@ class EntityAttentionNet(nn.Module):
         :return: outputs ``(K, B, N, out_dim)`` and attention ``(K, B, N, N + M)`` in global entity order
         """
         batch, n_agents, _ = robots.shape
-        k = self.n_copies
+        k, n_heads = self.n_copies, self.n_copies * n_agents
         own_in = robots if own_extra is None else th.cat([robots, own_extra], dim=-1)
-        own_in = own_in.transpose(0, 1).unsqueeze(0).expand(k, -1, -1, -1)  # (K, N, B, in)
-        own = self._encode(self.own_encoder, own_in)  # (S, B, d)
-        context = self.encode_context(robots, regions)  # (S, B, N - 1 + M, d)
-        tokens = th.cat([own.unsqueeze(2), context], dim=2)  # (S, B, E, d), internal order [self, others, regions]
+        own = self._per_agent(self.own_encoder, own_in.transpose(0, 1))  # (K, N, B, d)
+        encoded_regions = self._encode_regions(regions)  # (K, N or 1, B, M, d)
 
-        query = self._encode(self.w_q, own.reshape(k, n_agents, batch, -1))  # (S, B, d_q)
+        query = self._per_head(self.w_q, own)  # (K, N, B, d_q)
         # beta_ij = q_i . (W_k f_ij) = f_ij . (W_k^T q_i): project the query back instead of every key.
-        w_k = self.w_k.weight.repeat_interleave(n_agents, dim=0) if self.share_encoders else self.w_k.weight
-        query_back = th.bmm(query, w_k.transpose(1, 2))  # (S, B, d)
+        n_enc = self.w_k.n_stack
+        query_back = th.bmm(query.reshape(n_enc, -1, self.attention_dim), self.w_k.weight.transpose(1, 2))
+        query_back = query_back.view(k, n_agents, batch, self.embed_dim)
         # Batched mat-vec products as broadcast multiply + sum: much faster than matmul with tiny matrices on CPU.
-        beta = (tokens * query_back.unsqueeze(2)).sum(-1) / math.sqrt(self.attention_dim)  # (S, B, E)
-        attn = th.softmax(beta, dim=-1)
-        v = (attn.unsqueeze(-1) * tokens).sum(2)  # (S, B, d)
+        logits = [(own * query_back).sum(-1, keepdim=True)]
+        if self.other_encoder is not None:
+            others = self._encode_others(robots)  # (K, N, B, N - 1, d)
+            logits.append((others * query_back.unsqueeze(3)).sum(-1))
+        logits.append((encoded_regions * query_back.unsqueeze(3)).sum(-1))
+        attn = th.softmax(th.cat(logits, dim=-1) * self.logit_scale, dim=-1)  # (K, N, B, E), [self, others, regions]
 
-        g = F.layer_norm(self.g(v), (self.embed_dim,)) * self.norm_weight + self.norm_bias
-        out = self.h(own + g)  # (S, B, out)
-        out = out.reshape(k, n_agents, batch, -1).transpose(1, 2)  # (K, B, N, out)
+        v = attn[..., :1] * own + (attn[..., n_agents:, None] * encoded_regions).sum(3)
+        if self.other_encoder is not None:
+            v = v + (attn[..., 1:n_agents, None] * others).sum(3)
+        g = F.layer_norm(self.g(v.view(n_heads, batch, -1)), (self.embed_dim,))
+        g = th.addcmul(self.norm_bias, g, self.norm_weight)
+        out = self.h(own.view(n_heads, batch, -1) + g)  # (S, B, out)
+        out = out.view(k, n_agents, batch, -1).transpose(1, 2)  # (K, B, N, out)
 
-        n_entities = tokens.shape[2]
-        attn = attn.reshape(k, n_agents, batch, n_entities).transpose(1, 2)  # (K, B, N, E) internal order
-        index = self.global_index(n_entities - n_agents, attn.device).expand(k, batch, -1, -1)
-        return out, th.gather(attn, -1, index)
-
+        index = self.global_index(regions.shape[1], attn.device)
+        attn = th.gather(attn, -1, index.view(1, n_agents, 1, -1).expand(k, -1, batch, -1))
+        return out, attn.transpose(1, 2)
 
 def dair_penalty(attention: th.Tensor, detach_others: bool = True) -> th.Tensor:
     """DAIR regulariser (paper eq. 6) per agent: ``L_i = sum_{j != i} <alpha_i, alpha_j>^2``.

@@ -20,6 +20,7 @@ from sb3_dair.dair.networks import EntityAttentionNet
 
 # Same bounds as stable_baselines3.sac.policies
 LOG_STD_MIN, LOG_STD_MAX = -20, 2
+LOG_2, HALF_LOG_2PI = float(np.log(2.0)), float(0.5 * np.log(2 * np.pi))
 
 WRONG_ALGORITHM = (
     "DairPolicy needs per-agent log-probabilities, temperatures and the DAIR term, which stable_baselines3.SAC does "
@@ -88,6 +89,7 @@ class _DairNet(BasePolicy):
         self.net_kwargs = net_kwargs
 
     def tokens(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        """Robot tokens ``(B, N, robot_dim)`` and region tokens ``(B, M, region_dim)`` of an observation batch."""
         return self.extract_features(obs, self.features_extractor)  # type: ignore[return-value]
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -130,19 +132,46 @@ class DairActor(_DairNet):
         :return: actions ``(B, N * a)`` in ``[-1, 1]``, log-probabilities ``(B, N)``, attention ``(B, N, N + M)``
         """
         robots, regions = self.tokens(obs)
+        return self.sample(robots, regions, None if deterministic else self.noise(robots.shape[0], robots.device))
+
+    def noise(self, batch_size: int, device: th.device | str) -> th.Tensor:
+        """Standard normal noise ``(B, N, a)`` for :meth:`sample`.
+
+        Filled in place into an agent-major layout, exactly as ``randn_like`` filled the actor's strided mean in
+        earlier versions, so that fixed-seed runs give the same random stream."""
+        return th.empty(self.n_agents, batch_size, self.agent_action_dim, device=device).transpose(0, 1).normal_()
+
+    def sample(
+        self, robots: th.Tensor, regions: th.Tensor, noise: th.Tensor | None
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Joint actions, per-agent log-probabilities and attention from entity tokens (see :meth:`forward_dair`).
+
+        :param robots: robot tokens ``(B, N, robot_dim)`` (from :meth:`tokens`)
+        :param regions: region tokens ``(B, M, region_dim)``
+        :param noise: standard normal noise ``(B, N, a)`` of the reparametrised sample (``None``: the mean action)
+        """
         out, attention = self.net(robots, regions)
         mean, log_std = out[0].chunk(2, dim=-1)  # (B, N, a) each
         log_std = th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX)
-        pre_tanh = mean if deterministic else mean + th.randn_like(mean) * log_std.exp()
-        actions = th.tanh(pre_tanh)
-        # Gaussian log-density minus log|d tanh(u)/du| = 2 (log 2 - u - softplus(-2u)) (numerically stable form)
-        gaussian = -0.5 * ((pre_tanh - mean) / log_std.exp()).square() - log_std - 0.5 * np.log(2 * np.pi)
-        log_det = 2.0 * (np.log(2.0) - pre_tanh - F.softplus(-2.0 * pre_tanh))
+        if noise is None:
+            noise = th.zeros_like(mean)
+            pre_tanh = mean
+        else:
+            pre_tanh = mean + noise * log_std.exp()
+        # Gaussian log-density ((pre_tanh - mean) / std is the noise) minus log|d tanh(u)/du| = 2 (log 2 - u -
+        # softplus(-2u)) (numerically stable form)
+        gaussian = -0.5 * noise.square() - log_std - HALF_LOG_2PI
+        log_det = 2.0 * (LOG_2 - pre_tanh - F.softplus(-2.0 * pre_tanh))
         log_prob = (gaussian - log_det).sum(-1)
-        return actions.flatten(1), log_prob, attention[0]
+        return th.tanh(pre_tanh).flatten(1), log_prob, attention[0]
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        return self.forward_dair(obs, deterministic)[0]
+        if not deterministic:
+            return self.forward_dair(obs)[0]
+        # The rollout path: the mean action only, no log-probability.
+        robots, regions = self.tokens(obs)
+        mean = self.net(robots, regions)[0][0, ..., : self.agent_action_dim]
+        return th.tanh(mean).flatten(1)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         return self(observation, deterministic)
@@ -195,7 +224,15 @@ class DairCritic(_DairNet):
         :param actions: joint actions ``(B, N * a)``
         :return: Q-values ``(n_critics, B, N)`` and attention ``(n_critics, B, N, N + M)``
         """
-        robots, regions = self.tokens(obs)
+        return self.q_values(*self.tokens(obs), actions)
+
+    def q_values(self, robots: th.Tensor, regions: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q-values and attention from entity tokens (see :meth:`forward_dair`).
+
+        :param robots: robot tokens ``(B, N, robot_dim)`` (from :meth:`tokens`)
+        :param regions: region tokens ``(B, M, region_dim)``
+        :param actions: joint actions ``(B, N * a)``
+        """
         own_actions = actions.reshape(actions.shape[0], self.n_agents, self.agent_action_dim)
         q, attention = self.net(robots, regions, own_actions)
         return q.squeeze(-1), attention
@@ -236,7 +273,8 @@ class DairPolicy(SACPolicy):
     :param activation_fn: activation class
     :param n_critics: number of twin critics
     :param optimizer_class: optimizer class
-    :param optimizer_kwargs: optimizer keyword arguments, e.g. ``dict(fused=True)``
+    :param optimizer_kwargs: optimizer keyword arguments; Adam and AdamW get ``fused=True`` unless ``fused`` or
+        ``foreach`` is given (one kernel for all parameters, the same update)
     :param features_extractor_class: token extractor (default :class:`EntityExtractor`)
     :param features_extractor_kwargs: its keyword arguments
     :param normalize_images: unused (SB3 interface)
@@ -267,8 +305,10 @@ class DairPolicy(SACPolicy):
     ) -> None:
         if use_sde:
             raise ValueError("DairPolicy does not support gSDE (use_sde=True)")
-        if optimizer_kwargs is None:
-            optimizer_kwargs = {}
+        optimizer_kwargs = dict(optimizer_kwargs or {})
+        if optimizer_class in (th.optim.Adam, th.optim.AdamW) and not {"fused", "foreach"} & optimizer_kwargs.keys():
+            # One kernel over all parameters instead of a loop of small ops per tensor (the same update).
+            optimizer_kwargs["fused"] = True
         # Skip SACPolicy.__init__ (MLP net_arch); SACPolicy._build then calls our make_actor / make_critic.
         BasePolicy.__init__(
             self,
@@ -296,6 +336,13 @@ class DairPolicy(SACPolicy):
         self.n_critics = n_critics
         self.share_features_extractor = False  # the extractor has no parameters
         self._build(lr_schedule)
+
+    @property
+    def tokens_are_shared(self) -> bool:
+        """Whether actor, critics and target critics turn an observation into the same tokens (parameter-free
+        extractors of one class and configuration), so that a gradient step extracts each batch once."""
+        extractors = (self.actor.features_extractor, self.critic.features_extractor)
+        return not any(True for extractor in extractors for _ in extractor.parameters())
 
     @property
     def n_agents(self) -> int:

@@ -2,35 +2,23 @@
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import stable_baselines3 as sb3
 import torch as th
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.type_aliases import DictReplayBufferSamples, GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
-from torch import nn
 
+from sb3_dair.common.utils import frozen
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 
-
-@contextlib.contextmanager
-def frozen(module: nn.Module) -> Iterator[None]:
-    """Disable weight gradients of ``module`` (inputs still get gradients), restoring the flags afterwards."""
-    params = [p for p in module.parameters() if p.requires_grad]
-    for p in params:
-        p.requires_grad_(False)
-    try:
-        yield
-    finally:
-        for p in params:
-            p.requires_grad_(True)
+#: the per-agent values logged under ``train/`` (``ent_coef_loss`` only with learned temperatures)
+LOG_KEYS = ("ent_coef", "ent_coef_loss", "actor_loss", "critic_loss", "dair_actor", "dair_critic")
 
 
 class SAC(sb3.SAC):
@@ -114,7 +102,7 @@ class SAC(sb3.SAC):
         if self.ent_coef_optimizer is not None:
             init_value = float(self.ent_coef.split("_")[1]) if "_" in self.ent_coef else 1.0  # type: ignore[union-attr]
             self.log_ent_coef = th.log(th.full((n_agents,), init_value, device=self.device)).requires_grad_(True)
-            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
+            self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1), fused=True)
         else:
             self.ent_coef_tensor = th.full((n_agents,), float(self.ent_coef), device=self.device)
 
@@ -125,79 +113,93 @@ class SAC(sb3.SAC):
             optimizers += [self.ent_coef_optimizer]
         self._update_learning_rate(optimizers)
 
-        n_agents = self.policy.n_agents
-        logs: dict[str, list[np.ndarray]] = {
-            k: [] for k in ("ent_coef", "ent_coef_loss", "actor_loss", "critic_loss", "dair_actor", "dair_critic")
-        }
-
+        # Log values stay on the device, one (n_values, N) row per step, copied to the host once per call: a copy per
+        # value and step would synchronise a GPU six times per gradient step.
+        rows = []
+        critic_params, target_params = list(self.critic.parameters()), list(self.critic_target.parameters())
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
-            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-            obs, next_obs = replay_data.observations, replay_data.next_observations
-
-            # Actor pass: per-agent actions, log-probabilities (B, N) and attention (B, N, E)
-            actions_pi, log_prob, actor_attention = self.actor.forward_dair(obs)
-
-            # Per-agent temperatures (paper eq. 2)
-            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-                ent_coef = th.exp(self.log_ent_coef.detach())
-                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropies).detach()).mean(0)
-                self.ent_coef_optimizer.zero_grad()
-                ent_coef_loss.sum().backward()
-                self.ent_coef_optimizer.step()
-                logs["ent_coef_loss"].append(ent_coef_loss.detach().cpu().numpy())
-            else:
-                ent_coef = self.ent_coef_tensor
-            logs["ent_coef"].append(ent_coef.cpu().numpy())
-
-            # Soft Bellman targets per agent with the shared reward (paper eqs. 3-4)
-            with th.no_grad():
-                next_actions, next_log_prob, _ = self.actor.forward_dair(next_obs)
-                next_q = self.critic_target(next_obs, next_actions).min(dim=0).values  # (B, N)
-                next_q = next_q - ent_coef * next_log_prob
-                target_q = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
-
-            # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
-            current_q, critic_attention = self.critic.forward_dair(obs, replay_data.actions)  # (K, B, N), (K, B, N, E)
-            critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
-            dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
-            critic_loss = critic_losses.sum() + self.dair_coef * dair_critic.sum()
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-
-            # Actor loss + DAIR on the actor's attention (paper eqs. 1 and 7, left); no critic weight gradients
-            with frozen(self.critic):
-                min_q_pi = self.critic(obs, actions_pi).min(dim=0).values  # (B, N)
-            actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
-            dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
-            actor_loss = actor_losses.sum() + self.dair_coef * dair_actor.sum()
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward()
-            self.actor.optimizer.step()
-
-            for key, value in (
-                ("actor_loss", actor_losses),
-                ("critic_loss", critic_losses),
-                ("dair_actor", dair_actor),
-                ("dair_critic", dair_critic / self.critic.n_critics),
-            ):
-                logs[key].append(value.detach().cpu().numpy())
-
+            rows.append(self._gradient_step(replay_data))
             if gradient_step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                with th.no_grad():  # polyak_update's formula in two fused ops instead of two ops per tensor
+                    th._foreach_mul_(target_params, 1.0 - self.tau)
+                    th._foreach_add_(target_params, critic_params, alpha=self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        for key, values in logs.items():
-            if not values:
-                continue
-            per_agent = np.mean(values, axis=0)
+        if not rows:
+            return
+        keys = list(LOG_KEYS) if self.ent_coef_optimizer is not None else [k for k in LOG_KEYS if k != "ent_coef_loss"]
+        means = th.stack(rows).mean(dim=0).cpu().numpy()  # (n_values, N)
+        for key, per_agent in zip(keys, means, strict=True):
             total = per_agent.mean() if key == "ent_coef" else per_agent.sum()
             self.logger.record(f"train/{key}", float(total))
-            for i in range(n_agents):
-                self.logger.record(f"train/{key}_{i}", float(per_agent[i]))
+            for i, value in enumerate(per_agent):
+                self.logger.record(f"train/{key}_{i}", float(value))
+
+    def _gradient_step(self, replay_data: DictReplayBufferSamples) -> th.Tensor:
+        """One update of temperatures, critics and actors on a replay batch (paper eqs. 1-8).
+
+        :return: the detached per-agent log values ``(n_values, N)`` in the order of :data:`LOG_KEYS`
+        """
+        discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+        actor, critic = self.actor, self.critic
+        robots, regions = actor.tokens(replay_data.observations)
+        next_robots, next_regions = actor.tokens(replay_data.next_observations)
+        if self.policy.tokens_are_shared:
+            critic_tokens, next_critic_tokens = (robots, regions), (next_robots, next_regions)
+        else:
+            critic_tokens = critic.tokens(replay_data.observations)
+            next_critic_tokens = self.critic_target.tokens(replay_data.next_observations)
+        # The noise of both reparametrised samples, drawn in the order the actor uses them.
+        noise = actor.noise(robots.shape[0], robots.device)
+        next_noise = actor.noise(robots.shape[0], robots.device)
+
+        # Actor pass: per-agent actions, log-probabilities (B, N) and attention (B, N, E)
+        actions_pi, log_prob, actor_attention = actor.sample(robots, regions, noise)
+
+        # Per-agent temperatures (paper eq. 2)
+        values = []
+        if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+            ent_coef = th.exp(self.log_ent_coef.detach())
+            ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropies).detach()).mean(0)
+            self.ent_coef_optimizer.zero_grad()
+            ent_coef_loss.sum().backward()
+            self.ent_coef_optimizer.step()
+            values += [ent_coef, ent_coef_loss.detach()]
+        else:
+            ent_coef = self.ent_coef_tensor
+            values += [ent_coef]
+
+        # Soft Bellman targets per agent with the shared reward (paper eqs. 3-4)
+        with th.no_grad():
+            next_actions, next_log_prob, _ = actor.sample(next_robots, next_regions, next_noise)
+            next_q = self.critic_target.q_values(*next_critic_tokens, next_actions)[0].min(dim=0).values  # (B, N)
+            next_q = next_q - ent_coef * next_log_prob
+            target_q = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
+
+        # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
+        current_q, critic_attention = critic.q_values(*critic_tokens, replay_data.actions)  # (K, B, N), (K, B, N, E)
+        critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
+        dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
+        critic_loss = critic_losses.sum() + self.dair_coef * dair_critic.sum()
+        critic.optimizer.zero_grad()
+        critic_loss.backward()
+        critic.optimizer.step()
+
+        # Actor loss + DAIR on the actor's attention (paper eqs. 1 and 7, left); no critic weight gradients
+        with frozen(critic):
+            min_q_pi = critic.q_values(*critic_tokens, actions_pi)[0].min(dim=0).values  # (B, N)
+        actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
+        dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
+        actor_loss = actor_losses.sum() + self.dair_coef * dair_actor.sum()
+        actor.optimizer.zero_grad()
+        actor_loss.backward()
+        actor.optimizer.step()
+
+        values += [actor_losses, critic_losses, dair_actor, dair_critic / critic.n_critics]
+        return th.stack([value.detach() for value in values])
 
     @classmethod
     def load_transfer(cls, path: str, env: GymEnv | str, device: str = "auto", **kwargs: Any) -> SAC:

@@ -13,6 +13,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayB
 from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.td3.td3 import TD3
 
+from sb3_dair.common.utils import frozen
 from sb3_dair.maddpg.policies import MADDPGPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic, MultiInputPolicy
 
 SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
@@ -172,7 +173,7 @@ class MADDPG(TD3):
             current_q_values = self.critic(replay_data.observations, replay_data.actions)
             critic_loss = sum(((q - target_q_values) ** 2).mean(dim=0).sum() for q in current_q_values)
             assert isinstance(critic_loss, th.Tensor)
-            critic_losses.append(critic_loss.item() / self.n_agents)
+            critic_losses.append(critic_loss.detach())
 
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
@@ -181,10 +182,9 @@ class MADDPG(TD3):
             # Delayed policy updates
             if self._n_updates % self.policy_delay == 0:
                 # The critics only pass gradients to the actions here: no need for their weight gradients
-                self.critic.q_networks.requires_grad_(False)
-                actor_loss = self.actor_losses(replay_data).sum()
-                self.critic.q_networks.requires_grad_(True)
-                actor_losses.append(actor_loss.item() / self.n_agents)
+                with frozen(self.critic.q_networks):
+                    actor_loss = self.actor_losses(replay_data).sum()
+                actor_losses.append(actor_loss.detach())
 
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
@@ -196,11 +196,13 @@ class MADDPG(TD3):
                 polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
                 polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
 
-        # Losses are averaged over the agents (the optimised losses are their sums)
+        # Losses are averaged over the agents (the optimised losses are their sums); the values stay on the device
+        # until here, so a GPU is synchronised once per call, not once per gradient step.
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if len(actor_losses) > 0:
-            self.logger.record("train/actor_loss", np.mean(actor_losses))
-        self.logger.record("train/critic_loss", np.mean(critic_losses))
+            self.logger.record("train/actor_loss", th.stack(actor_losses).mean().item() / self.n_agents)
+        if len(critic_losses) > 0:
+            self.logger.record("train/critic_loss", th.stack(critic_losses).mean().item() / self.n_agents)
 
     def learn(
         self: SelfMADDPG,

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import torch as th
@@ -15,6 +14,7 @@ from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
 from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.stacked import create_stacked_mlp
 
 
 def infer_n_agents(observation_space: spaces.Space, action_space: spaces.Box, n_agents: int | None = None) -> int:
@@ -38,49 +38,12 @@ def infer_n_agents(observation_space: spaces.Space, action_space: spaces.Box, n_
     return n_agents
 
 
-class BatchedLinear(nn.Module):
-    """``n_groups`` independent linear layers evaluated with one batched matmul.
-
-    Maps ``(B, in)`` (the same input for every group) or ``(n_groups, B, in)`` to ``(n_groups, B, out)``.
-    Each group is initialised like :class:`torch.nn.Linear`.
-    """
-
-    def __init__(self, n_groups: int, in_features: int, out_features: int):
-        super().__init__()
-        bound = 1.0 / math.sqrt(in_features)
-        self.weight = nn.Parameter(th.empty(n_groups, in_features, out_features).uniform_(-bound, bound))
-        self.bias = nn.Parameter(th.empty(n_groups, 1, out_features).uniform_(-bound, bound))
-
-    def forward(self, x: th.Tensor) -> th.Tensor:
-        return th.matmul(x, self.weight) + self.bias
-
-
-def create_batched_mlp(
-    n_groups: int,
-    input_dim: int,
-    output_dim: int,
-    net_arch: list[int],
-    activation_fn: type[nn.Module] = nn.ReLU,
-    squash_output: bool = False,
-) -> nn.Sequential:
-    """The batched counterpart of SB3's ``create_mlp``: ``n_groups`` MLPs with the same architecture."""
-    layers: list[nn.Module] = []
-    last_dim = input_dim
-    for width in net_arch:
-        layers += [BatchedLinear(n_groups, last_dim, width), activation_fn()]
-        last_dim = width
-    layers.append(BatchedLinear(n_groups, last_dim, output_dim))
-    if squash_output:
-        layers.append(nn.Tanh())
-    return nn.Sequential(*layers)
-
-
 class MultiAgentActor(BasePolicy):
     """One deterministic MLP actor per agent; agent ``i`` maps the (flattened) state to its action slice.
 
-    The actors' weights are stacked along a leading agent dimension (``BatchedLinear``), so agent ``i`` owns index
-    ``i`` of every parameter tensor. The features extractor is shared by the agents; the default ones (flatten,
-    ``CombinedExtractor`` on vectors) have no parameters.
+    The actors' weights are stacked along a leading agent dimension (:class:`~sb3_dair.common.StackedLinear`), so
+    agent ``i`` owns index ``i`` of every parameter tensor. The features extractor is shared by the agents; the default
+    ones (flatten, ``CombinedExtractor`` on vectors) have no parameters.
 
     :param observation_space: Observation space
     :param action_space: Joint action space ``Box(-1, 1, (n_agents * a,))``
@@ -115,7 +78,7 @@ class MultiAgentActor(BasePolicy):
         self.n_agents = n_agents
         self.activation_fn = activation_fn
         self.agent_action_dim = get_action_dim(self.action_space) // n_agents
-        self.mu = create_batched_mlp(
+        self.mu = create_stacked_mlp(
             n_agents, features_dim, self.agent_action_dim, net_arch, activation_fn, squash_output=True
         )
 
@@ -189,7 +152,7 @@ class MultiAgentCritic(BaseModel):
         self.share_features_extractor = share_features_extractor
         input_dim = features_dim + get_action_dim(self.action_space)
         self.q_networks = nn.ModuleList(
-            create_batched_mlp(n_agents, input_dim, 1, net_arch, activation_fn) for _ in range(n_critics)
+            create_stacked_mlp(n_agents, input_dim, 1, net_arch, activation_fn) for _ in range(n_critics)
         )
 
     def _features(self, obs: th.Tensor) -> th.Tensor:
