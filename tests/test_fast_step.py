@@ -93,3 +93,20 @@ def test_network_matches_reference_for_other_agent_counts(n_agents):
         ref_out, ref_attention = reference_network(net, robots, regions, extra)
         th.testing.assert_close(out, ref_out, **TOLERANCE)
         th.testing.assert_close(attention, ref_attention, **TOLERANCE)
+
+
+def test_compiled_attention_matches_eager():
+    env = FakeEntityGoalEnv(n_agents=2, n_regions=2)
+    model = SAC(DairPolicy, env, policy_kwargs=dict(embed_dim=8), learning_starts=0, buffer_size=100, seed=0)
+    net = model.policy.actor.net
+    robots, regions = th.randn(40, 2, 4, requires_grad=True), th.randn(40, 2, 6)
+    out, attention = net(robots, regions)
+    (out.sum() + attention.square().sum()).backward()
+    eager_grad = robots.grad.clone()
+    robots.grad = None
+    net.compile_attention = True
+    compiled_out, compiled_attention = net(robots, regions)
+    (compiled_out.sum() + compiled_attention.square().sum()).backward()
+    th.testing.assert_close(compiled_out, out, **TOLERANCE)
+    th.testing.assert_close(compiled_attention, attention, **TOLERANCE)
+    th.testing.assert_close(robots.grad, eager_grad, **TOLERANCE)

@@ -34,7 +34,9 @@ for every head, enter the first region layer once (no per-head copy).
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 
 import torch as th
 from torch import nn
@@ -76,6 +78,9 @@ class EntityAttentionNet(nn.Module):
     :param head_dim: hidden width of ``h_i`` (default: ``embed_dim``)
     :param share_encoders: share the entity encoders and ``W_q``/``W_k`` across agents (``g_i``, ``h_i`` stay per agent)
     :param activation_fn: activation class
+    :param compile_attention: run the attention's elementwise part (:func:`attend`) through ``torch.compile`` (fused
+        kernels: about 15% faster gradient steps at the CPU preset, a one-off compilation of some 20-30 s per input
+        shape; needs a C++ compiler on CPU)
     """
 
     def __init__(
@@ -91,9 +96,11 @@ class EntityAttentionNet(nn.Module):
         head_dim: int | None = None,
         share_encoders: bool = False,
         activation_fn: type[nn.Module] = nn.ReLU,
+        compile_attention: bool = False,
     ) -> None:
         super().__init__()
         self.n_agents, self.n_copies, self.share_encoders = n_agents, n_copies, share_encoders
+        self.compile_attention = compile_attention
         self.embed_dim = embed_dim
         self.attention_dim = attention_dim or embed_dim
         head_dim = head_dim or embed_dim
@@ -180,17 +187,10 @@ class EntityAttentionNet(nn.Module):
         n_enc = self.w_k.n_stack
         query_back = th.bmm(query.reshape(n_enc, -1, self.attention_dim), self.w_k.weight.transpose(1, 2))
         query_back = query_back.view(k, n_agents, batch, self.embed_dim)
-        # Batched mat-vec products as broadcast multiply + sum: much faster than matmul with tiny matrices on CPU.
-        logits = [(own * query_back).sum(-1, keepdim=True)]
-        if self.other_encoder is not None:
-            others = self._encode_others(robots)  # (K, N, B, N - 1, d)
-            logits.append((others * query_back.unsqueeze(3)).sum(-1))
-        logits.append((encoded_regions * query_back.unsqueeze(3)).sum(-1))
-        attn = th.softmax(th.cat(logits, dim=-1) * self.logit_scale, dim=-1)  # (K, N, B, E), [self, others, regions]
-
-        v = attn[..., :1] * own + (attn[..., n_agents:, None] * encoded_regions).sum(3)
-        if self.other_encoder is not None:
-            v = v + (attn[..., 1:n_agents, None] * others).sum(3)
+        others = self._encode_others(robots) if self.other_encoder is not None else None  # (K, N, B, N - 1, d)
+        # Small batches (rollouts) stay eager: dispatch dominates there, and every new shape would compile again.
+        attend_fn = compiled_attend() if self.compile_attention and batch >= COMPILE_MIN_BATCH else attend
+        v, attn = attend_fn(own, query_back, others, encoded_regions, self.logit_scale)
         g = F.layer_norm(self.g(v.view(n_heads, batch, -1)), (self.embed_dim,))
         g = th.addcmul(self.norm_bias, g, self.norm_weight)
         out = self.h(own.view(n_heads, batch, -1) + g)  # (S, B, out)
@@ -199,6 +199,42 @@ class EntityAttentionNet(nn.Module):
         index = self.global_index(regions.shape[1], attn.device)
         attn = th.gather(attn, -1, index.view(1, n_agents, 1, -1).expand(k, -1, batch, -1))
         return out, attn.transpose(1, 2)
+
+def attend(
+    own: th.Tensor, query_back: th.Tensor, others: th.Tensor | None, regions: th.Tensor, logit_scale: float
+) -> tuple[th.Tensor, th.Tensor]:
+    """Attention of every head over its entities, group by group (the ``(S, B, E, d)`` token tensor is never built).
+
+    :param own: own encodings ``(K, N, B, d)``
+    :param query_back: ``W_k^T q_i`` ``(K, N, B, d)``
+    :param others: other-agent encodings ``(K, N, B, N - 1, d)`` (``None`` for one agent)
+    :param regions: region encodings ``(K, N or 1, B, M, d)``
+    :param logit_scale: ``1 / sqrt(d_q)``
+    :return: ``v_i = sum_j alpha_ij f_ij`` ``(K, N, B, d)`` and ``alpha`` ``(K, N, B, E)`` in the head's entity order
+        ``[self, others, regions]``
+    """
+    # Batched mat-vec products as broadcast multiply + sum: much faster than matmul with tiny matrices on CPU.
+    logits = [(own * query_back).sum(-1, keepdim=True)]
+    if others is not None:
+        logits.append((others * query_back.unsqueeze(3)).sum(-1))
+    logits.append((regions * query_back.unsqueeze(3)).sum(-1))
+    attn = th.softmax(th.cat(logits, dim=-1) * logit_scale, dim=-1)
+    n_agents = 1 if others is None else 1 + others.shape[3]
+    v = attn[..., :1] * own + (attn[..., n_agents:, None] * regions).sum(3)
+    if others is not None:
+        v = v + (attn[..., 1:n_agents, None] * others).sum(3)
+    return v, attn
+
+
+#: the smallest batch for which ``compile_attention`` uses the compiled kernels
+COMPILE_MIN_BATCH = 32
+
+
+@functools.cache
+def compiled_attend() -> Callable[..., tuple[th.Tensor, th.Tensor]]:
+    """:func:`attend` through ``torch.compile`` (built once per process; compiled lazily on the first call)."""
+    return th.compile(attend, dynamic=False)
+
 
 def dair_penalty(attention: th.Tensor, detach_others: bool = True) -> th.Tensor:
     """DAIR regulariser (paper eq. 6) per agent: ``L_i = sum_{j != i} <alpha_i, alpha_j>^2``.

@@ -166,12 +166,13 @@ class DairActor(_DairNet):
         return th.tanh(pre_tanh).flatten(1), log_prob, attention[0]
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        if not deterministic:
-            return self.forward_dair(obs)[0]
-        # The rollout path: the mean action only, no log-probability.
+        # The rollout path: the same actions as forward_dair, without log-probabilities.
         robots, regions = self.tokens(obs)
-        mean = self.net(robots, regions)[0][0, ..., : self.agent_action_dim]
-        return th.tanh(mean).flatten(1)
+        mean, log_std = self.net(robots, regions)[0][0].chunk(2, dim=-1)
+        if deterministic:
+            return th.tanh(mean).flatten(1)
+        noise = self.noise(robots.shape[0], robots.device)
+        return th.tanh(mean + noise * th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX).exp()).flatten(1)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         return self(observation, deterministic)
@@ -271,6 +272,8 @@ class DairPolicy(SACPolicy):
     :param head_dim: hidden width of the output MLP ``h_i`` (default: ``embed_dim``)
     :param share_encoders: share the entity encoders and ``W_q``/``W_k`` across agents (``g_i``/``h_i`` never shared)
     :param activation_fn: activation class
+    :param compile_attention: fuse the attention's elementwise part with ``torch.compile`` (see
+        :class:`~sb3_dair.dair.networks.EntityAttentionNet`; opt-in: a one-off compilation of 20-30 s)
     :param n_critics: number of twin critics
     :param optimizer_class: optimizer class
     :param optimizer_kwargs: optimizer keyword arguments; Adam and AdamW get ``fused=True`` unless ``fused`` or
@@ -295,6 +298,7 @@ class DairPolicy(SACPolicy):
         head_dim: int | None = None,
         share_encoders: bool = False,
         activation_fn: type[nn.Module] = nn.ReLU,
+        compile_attention: bool = False,
         n_critics: int = 2,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
@@ -329,6 +333,7 @@ class DairPolicy(SACPolicy):
             head_dim=head_dim,
             share_encoders=share_encoders,
             activation_fn=activation_fn,
+            compile_attention=compile_attention,
         )
         base = dict(observation_space=observation_space, action_space=action_space, net_kwargs=self.net_kwargs)
         self.actor_kwargs = dict(base, normalize_images=normalize_images)
@@ -371,6 +376,11 @@ class DairPolicy(SACPolicy):
 
     def reset_noise(self, batch_size: int = 1) -> None:
         raise ValueError("DairPolicy does not support gSDE")
+
+    def set_training_mode(self, mode: bool) -> None:
+        # predict() calls this on every rollout step, and walking every submodule costs as much as the action itself.
+        if mode != self.training or self.actor.training != mode or self.critic.training != mode:
+            super().set_training_mode(mode)
 
     @th.no_grad()
     def get_attention(
