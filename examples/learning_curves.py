@@ -1,8 +1,8 @@
-"""Learning curves of several methods and seeds (paper Figures 4-5), from SB3 progress.csv files.
+"""Learning curves of several methods and seeds (paper Figures 4-5), from SB3 progress.csv or TensorBoard logs.
 
 Log each run with the criteria callbacks, one directory per method and seed (runs/<method>/seed<k>):
 
-    model.set_logger(configure("runs/dair/seed0", ["csv"]))
+    model.set_logger(configure("runs/dair/seed0", ["csv"]))  # or ["tensorboard"], or SAC(..., tensorboard_log=...)
     model.learn(n, callback=[BimanualMetricsCallback(), BimanualEvalCallback(eval_env, eval_freq=5000)])
 
 python examples/learning_curves.py runs/dair/seed0 runs/dair/seed1 runs/sac/seed0 runs/sac/seed1

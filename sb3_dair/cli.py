@@ -7,7 +7,7 @@
   over the whole episode without ``--step``.
 - ``video MODEL --env ID --output MP4|GIF [--attention]``: an offscreen-rendered rollout, optionally with attention
   bars.
-- ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv`` / monitor logs.
+- ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv``, TensorBoard or monitor logs.
 
 Errors in the inputs (missing or corrupt model files, a model that does not fit the env, unknown env ids, bad logs)
 print one ``error:`` line and exit with status 2.
@@ -257,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     video.set_defaults(func=cmd_video)
 
     curves = commands.add_parser("curves", help="learning curves of several runs, one line per method")
-    curves.add_argument("runs", nargs="+", metavar="[METHOD=]PATH", help="progress.csv, monitor csv or run directory")
+    curves.add_argument("runs", nargs="+", metavar="[METHOD=]PATH", help="progress.csv, tfevents, monitor or run dir")
     curves.add_argument("--metrics", nargs="+", default=["success_rate", "domination_rate", "conflict_rate"])
     curves.add_argument("--source", default="auto", choices=["auto", "eval", "rollout"])
     curves.add_argument("--window", type=int, default=100, help="episodes per success rate of monitor logs")

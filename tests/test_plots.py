@@ -1,5 +1,10 @@
 """Heatmap, video and learning-curve commands write non-empty files of the right kind; the plotting helpers."""
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from stable_baselines3 import SAC
@@ -13,6 +18,8 @@ from sb3_dair.plots import draw_attention_bars, load_run, parse_run_specs, plot_
 from sb3_dair.plots.curves import mean_curve
 
 PNG, GIF = b"\x89PNG\r\n\x1a\n", b"GIF8"
+ROOT = Path(__file__).resolve().parents[1]
+ENV = "BimanualPointRearrange-v0"
 
 
 def is_mp4(data: bytes) -> bool:
@@ -69,33 +76,81 @@ def write_progress(path, steps, success):
     (path / "progress.csv").write_text("\n".join(lines) + "\n")
 
 
-def test_curves_from_progress_and_monitor_logs(tmp_path):
-    # a real SB3 run (rollout/ criteria, monitor log) beside hand-made seeds of two methods
-    real = tmp_path / "sac" / "seed0"
+def tiny_sac(monitor_dir=None, **kwargs) -> SAC:
     env = make_vec_env(
         "BimanualPointRearrange-v0",
         n_envs=1,
         env_kwargs=dict(n_objects=1, max_episode_steps=10),
-        monitor_dir=str(real),
+        monitor_dir=None if monitor_dir is None else str(monitor_dir),
         monitor_kwargs=dict(info_keywords=("is_success",)),
     )
-    model = SAC("MultiInputPolicy", env, learning_starts=20, batch_size=8, policy_kwargs=dict(net_arch=[8]))
-    model.set_logger(configure(str(real), ["csv"]))
+    return SAC("MultiInputPolicy", env, learning_starts=20, batch_size=8, policy_kwargs=dict(net_arch=[8]), **kwargs)
+
+
+def test_curves_from_progress_tensorboard_and_monitor_logs(tmp_path):
+    # a real SB3 run (rollout/ criteria to CSV and TensorBoard, monitor log) beside hand-made seeds of two methods
+    real = tmp_path / "sac" / "seed0"
+    model = tiny_sac(real)
+    model.set_logger(configure(str(real), ["csv", "tensorboard"]))
     model.learn(60, callback=BimanualMetricsCallback(), log_interval=1)
-    assert len(load_run(real, ["success_rate", "conflict_rate"])["conflict_rate"]) == 6
+    from_csv = load_run(real, ["success_rate", "conflict_rate"])  # the run folder: progress.csv first
+    assert from_csv["success_rate"][:, 0].tolist() == [10, 20, 30, 40, 50, 60] and len(from_csv["conflict_rate"]) == 6
+    (events,) = real.glob("events.out.tfevents.*")
+    from_events = load_run(events, ["success_rate", "conflict_rate"])
+    for metric, curve in from_csv.items():
+        np.testing.assert_allclose(from_events[metric], curve, rtol=1e-6)  # TensorBoard stores float32
+
     monitor_only = tmp_path / "monitor" / "seed0"
     monitor_only.mkdir(parents=True)
     (real / "0.monitor.csv").rename(monitor_only / "0.monitor.csv")
-    assert load_run(monitor_only)["success_rate"].shape == (6, 2)
+    from_monitor = load_run(monitor_only, window=100)["success_rate"]
+    np.testing.assert_allclose(from_monitor, from_csv["success_rate"])  # SB3's stats window: all 6 episodes
+    assert np.array_equal(load_run(monitor_only / "0.monitor.csv")["success_rate"], from_monitor)
     for seed, success in enumerate(([0.0, 0.5, 1.0], [0.0, 0.2, 0.4])):
         write_progress(tmp_path / "dair" / f"seed{seed}", [0, 100, 200], success)
     eval_run = load_run(tmp_path / "dair" / "seed0" / "progress.csv", ["success_rate"])
     assert eval_run["success_rate"].tolist() == [[0, 0.0], [100, 0.5], [200, 1.0]]  # eval/ preferred, blanks dropped
+    assert load_run(tmp_path / "dair" / "seed0", ["success_rate"], source="rollout")["success_rate"].shape == (4, 2)
 
     specs = [str(tmp_path / "dair" / "seed0"), str(tmp_path / "dair" / "seed1"), f"SAC+MLP={real}", str(monitor_only)]
     assert list(parse_run_specs(specs)) == ["dair", "SAC+MLP", "monitor"]
     output = tmp_path / "curves.png"
     assert main(["curves", *specs, "--metrics", "success_rate", "conflict_rate", "--output", str(output)]) == 0
+    assert output.read_bytes().startswith(PNG)
+
+
+def test_curves_of_a_tensorboard_log_dir(tmp_path, capsys):
+    model = tiny_sac(tensorboard_log=str(tmp_path / "tb"))
+    model.learn(40, callback=BimanualMetricsCallback(), log_interval=1, tb_log_name="dair")
+    run = tmp_path / "tb" / "dair_1"  # SB3's tensorboard_log / tb_log_name_<k>
+    curves = load_run(run, ["success_rate", "domination_rate", "finish_steps"])
+    assert curves["success_rate"][:, 0].tolist() == [10, 20, 30, 40]
+    assert ((curves["success_rate"][:, 1] >= 0) & (curves["success_rate"][:, 1] <= 1)).all()
+    output = tmp_path / "curves.png"
+    assert main(["curves", f"DAIR={run}", "--metrics", "success_rate", "conflict_rate", "--output", str(output)]) == 0
+    assert output.read_bytes().startswith(PNG) and "DAIR: 1 seeds" in capsys.readouterr().out
+    assert main(["curves", str(run), "--source", "eval", "--output", str(output)]) == 2
+    assert "none of the keys ['eval/success_rate'" in capsys.readouterr().err
+
+
+def test_curves_of_a_zoo_run_logged_to_tensorboard(tmp_path):
+    # with -tb the launcher writes no progress.csv: rl_zoo3 logs to TENSORBOARD_LOG/ENV/ALGO-CLASS_<k>
+    env = {**os.environ, "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}
+    command = [
+        sys.executable, "-m", "sb3_dair.zoo", "train", "--algo", "dair", "--env", ENV, "--gym-packages", "bimanual_gym",
+        "--conf-file", str(ROOT / "zoo_configs" / "dair_cpu.yml"), "-n", "240", "-f", str(tmp_path / "logs"),
+        "-tb", str(tmp_path / "tb"), "--seed", "0", "--eval-freq", "-1", "--num-threads", "1",
+        "-params", "learning_starts:100", "n_envs:2", "policy_kwargs:dict(embed_dim=8)", "batch_size:32",
+    ]  # fmt: skip
+    result = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    assert not list((tmp_path / "logs").rglob("progress.csv"))
+    (run,) = (tmp_path / "tb" / ENV).iterdir()
+    curves = load_run(run, ["success_rate", "domination_rate", "conflict_rate"])
+    assert len(curves["success_rate"]) >= 2 and len(curves["conflict_rate"]) == len(curves["success_rate"])
+    output = tmp_path / "curves.png"
+    assert main(["curves", f"dair={run}", f"dair_monitor={tmp_path / 'logs' / 'dair' / f'{ENV}_1'}",
+                 "--metrics", "success_rate", "--output", str(output)]) == 0  # fmt: skip
     assert output.read_bytes().startswith(PNG)
 
 
@@ -106,3 +161,21 @@ def test_curve_statistics_and_errors(tmp_path, capsys):
     assert "run log not found" in capsys.readouterr().err
     assert main(["curves", str(tmp_path), "--metrics", "reward", "--output", str(tmp_path / "c.png")]) == 2
     assert "unknown --metrics" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("files", "given", "message"),
+    [
+        ({}, ".", "holds neither a progress.csv, TensorBoard event files"),
+        ({"progress.csv": "a,b\n1,2\n"}, ".", "no numeric 'time/total_timesteps' column"),
+        ({"progress.csv": ""}, ".", "is not an SB3 progress.csv"),
+        ({"0.monitor.csv": "r,l,t\n1,10,0.1\n"}, ".", "is not a Monitor log"),
+        ({"0.monitor.csv": '#{"t_start": 0}\nr,l,t\n1,10,0.1\n'}, ".", "no is_success column"),
+        ({"0.monitor.csv": '#{"t_start": 0}\nr,l,t\n', "1.monitor.csv": ""}, "0.monitor.csv", "give its folder"),
+    ],
+)
+def test_curves_reject_bad_logs(tmp_path, capsys, files, given, message):
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    assert main(["curves", str(tmp_path / given), "--output", str(tmp_path / "c.png")]) == 2
+    assert message in capsys.readouterr().err
