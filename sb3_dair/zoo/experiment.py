@@ -1,4 +1,4 @@
-"""rl_zoo3's ExperimentManager with two additions for bimanual_gym runs."""
+"""rl_zoo3's ExperimentManager with the additions bimanual_gym runs need."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecEnv
 
+import bimanual_gym
 from sb3_dair.dair.sac import SAC
 from sb3_dair.dair.transfer import transfer
 
@@ -30,7 +31,9 @@ class ZooExperimentManager(ExperimentManager):
       replaces them, so that ``--env-kwargs n_objects:2`` keeps the rest of the task configuration (e.g. the
       CPU-sized geometry of ``zoo_configs/*_cpu.yml``);
     - gives the evaluation env the config's ``env_kwargs`` and records them in ``args.yml`` (read by
-      ``record_video``), where rl_zoo3 2.9 only uses those of the command line.
+      ``record_video``), where rl_zoo3 2.9 only uses those of the command line;
+    - logs ``is_success`` in ``monitor.csv`` on bimanual_gym tasks (``monitor_kwargs=dict(info_keywords=
+      ("is_success",))`` unless the config sets ``monitor_kwargs``), as rl_zoo3 does for its robotics envs.
     """
 
     def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -48,6 +51,9 @@ class ZooExperimentManager(ExperimentManager):
         # not those of the config: its env would have the default number of objects, another observation space.
         if self._eval_env_kwargs_args is None:
             self.eval_env_kwargs = self.env_kwargs
+        # rl_zoo3 logs is_success in monitor.csv for its own robotics packages only
+        if not self.monitor_kwargs and self.env_name.gym_id in bimanual_gym.ENV_IDS:
+            self.monitor_kwargs = dict(info_keywords=("is_success",))
         return processed
 
     def _save_config(self, saved_hyperparams: dict[str, Any]) -> None:
