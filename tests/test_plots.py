@@ -131,6 +131,8 @@ def test_curves_of_a_tensorboard_log_dir(tmp_path, capsys):
     assert output.read_bytes().startswith(PNG) and "DAIR: 1 seeds" in capsys.readouterr().out
     assert main(["curves", str(run), "--source", "eval", "--output", str(output)]) == 2
     assert "none of the keys ['eval/success_rate'" in capsys.readouterr().err
+    assert main(["curves", str(run.parent), "--output", str(output)]) == 2
+    assert "its subfolders ['dair_1'] are TensorBoard runs" in capsys.readouterr().err
 
 
 def test_curves_of_a_zoo_run_logged_to_tensorboard(tmp_path):

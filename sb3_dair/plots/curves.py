@@ -113,8 +113,10 @@ def _read_log(path: Path, window: int) -> dict[str, np.ndarray]:
             return read_tensorboard(path)
         if get_monitor_files(str(path)):
             return read_monitor(path, window)
+        runs = sorted({events.parent.name for events in path.glob(f"*/{EVENTS_PREFIX}*")})
+        hint = f"; its subfolders {runs} are TensorBoard runs: give each (one seed each)" if runs else ""
         raise FileNotFoundError(
-            f"{path} holds neither a progress.csv, TensorBoard event files ({EVENTS_PREFIX}*) nor a *monitor.csv"
+            f"{path} holds neither a progress.csv, TensorBoard event files ({EVENTS_PREFIX}*) nor a *monitor.csv{hint}"
         )
     if not path.is_file():
         raise FileNotFoundError(f"run log not found: {path}")
