@@ -155,14 +155,10 @@ def apply_budget(code: str, python: bool = False) -> str:
         if (applies_to == "python") != python or (not python and not re.match(applies_to, code)):
             continue
         if re.search(pattern, code):
-            code = re.sub(pattern, lambda _, r=replacement: _expand(_, r), code)
+            code = re.sub(pattern, replacement, code)
         elif replacement.startswith(" "):
             code = _append(code, replacement)
     return code
-
-
-def _expand(match: re.Match, replacement: str) -> str:
-    return match.expand(replacement)
 
 
 def _append(command: str, flag: str) -> str:
