@@ -160,8 +160,12 @@ class SAC(sb3.SAC):
             # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
             current_q, critic_attention = self.critic.forward_dair(obs, replay_data.actions)  # (K, B, N), (K, B, N, E)
             critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
-            dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
-            critic_loss = critic_losses.sum() + self.dair_coef * dair_critic.sum()
+            critic_loss = critic_losses.sum()
+            dair_critic = None  # policies without attention (per-agent MLP) return attention=None: no DAIR term
+            if critic_attention is not None:
+                dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
+                if self.dair_coef > 0:
+                    critic_loss = critic_loss + self.dair_coef * dair_critic.sum()
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
@@ -170,8 +174,12 @@ class SAC(sb3.SAC):
             with frozen(self.critic):
                 min_q_pi = self.critic(obs, actions_pi).min(dim=0).values  # (B, N)
             actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
-            dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
-            actor_loss = actor_losses.sum() + self.dair_coef * dair_actor.sum()
+            actor_loss = actor_losses.sum()
+            dair_actor = None
+            if actor_attention is not None:
+                dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
+                if self.dair_coef > 0:
+                    actor_loss = actor_loss + self.dair_coef * dair_actor.sum()
             self.actor.optimizer.zero_grad()
             actor_loss.backward()
             self.actor.optimizer.step()
@@ -180,9 +188,10 @@ class SAC(sb3.SAC):
                 ("actor_loss", actor_losses),
                 ("critic_loss", critic_losses),
                 ("dair_actor", dair_actor),
-                ("dair_critic", dair_critic / self.critic.n_critics),
+                ("dair_critic", None if dair_critic is None else dair_critic / self.critic.n_critics),
             ):
-                logs[key].append(value.detach().cpu().numpy())
+                if value is not None:
+                    logs[key].append(value.detach().cpu().numpy())
 
             if gradient_step % self.target_update_interval == 0:
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)

@@ -1,0 +1,13 @@
+"""MLP baselines with DAIR's input normalisation: the scaled flattening extractor and the per-agent SAC+MLP policy."""
+
+from sb3_dair.mlp.extractors import ScaledCombinedExtractor, check_input_scale
+from sb3_dair.mlp.policies import PerAgentMlpActor, PerAgentMlpCritic, PerAgentMlpPolicy, squashed_gaussian
+
+__all__ = [
+    "PerAgentMlpActor",
+    "PerAgentMlpCritic",
+    "PerAgentMlpPolicy",
+    "ScaledCombinedExtractor",
+    "check_input_scale",
+    "squashed_gaussian",
+]

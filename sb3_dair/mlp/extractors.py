@@ -1,0 +1,40 @@
+"""Input normalisation for the MLP baselines: the same fixed ``input_scale`` as DAIR's entity extractor."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import CombinedExtractor
+
+
+def check_input_scale(input_scale: float) -> float:
+    """``input_scale`` as a float; ``ValueError`` unless it is a finite real number > 0 (bools are refused)."""
+    valid = isinstance(input_scale, numbers.Real) and not isinstance(input_scale, bool)
+    if not (valid and np.isfinite(input_scale) and input_scale > 0):
+        raise ValueError(f"input_scale must be a finite number > 0, got {input_scale!r}")
+    return float(input_scale)
+
+
+class ScaledCombinedExtractor(CombinedExtractor):
+    """SB3's :class:`~stable_baselines3.common.torch_layers.CombinedExtractor` (every Dict entry flattened and
+    concatenated) with the result multiplied by ``input_scale``.
+
+    This gives the MLP baselines (stock SAC ``MultiInputPolicy``, MADDPG, the per-agent SAC+MLP) the inputs that
+    :class:`sb3_dair.dair.policies.EntityExtractor` gives the attention networks: every observation entry, goals
+    included, times the same factor. The scaling happens inside the network, so the env's goals stay metric and
+    HER's ``compute_reward`` is unaffected.
+
+    :param observation_space: a Dict observation space of Box entries
+    :param input_scale: factor applied to every input (``sb3_dair.dair.presets.INPUT_SCALE`` = 10 in the presets)
+    """
+
+    def __init__(self, observation_space: spaces.Dict, input_scale: float = 1.0) -> None:
+        super().__init__(observation_space)
+        self.input_scale = check_input_scale(input_scale)
+
+    def forward(self, observations: dict[str, th.Tensor]) -> th.Tensor:  # type: ignore[override]
+        features = super().forward(observations)
+        return features if self.input_scale == 1.0 else features * self.input_scale

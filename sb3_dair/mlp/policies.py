@@ -1,0 +1,322 @@
+"""Per-agent SAC with MLP networks (the paper's section 3.1 framework without attention), for :class:`sb3_dair.SAC`.
+
+Every robot ``i`` has its own MLP actor ``pi_i(a_i | s)`` over the full (flattened) state, its own twin critics
+``Q_i(s, a_i)`` and, in :class:`sb3_dair.SAC`, its own temperature. This is one reading of the paper's "SAC with MLP"
+baseline; the other, one joint actor and critic over all robots, is stock ``stable_baselines3.SAC("MultiInputPolicy")``.
+
+The per-agent (and per-twin) weights are stacked and applied in one batched matmul per layer
+(:class:`~sb3_dair.dair.networks.StackedLinear`), so no Python loop runs over agents or critics. Actor and critic
+implement the contract :class:`sb3_dair.SAC` trains through: ``actor.forward_dair(obs) -> (actions (B, N * a),
+log_prob (B, N), attention)`` and ``critic.forward_dair(obs, actions) -> (q (K, B, N), attention)``, with
+``attention=None``: there is no attention, so there is no DAIR term.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+from torch.nn import functional as F
+
+from bimanual_gym.layout import EntityLayout
+from sb3_dair.dair.networks import StackedLinear
+from sb3_dair.dair.policies import WRONG_ALGORITHM, DairPolicy, agent_action_dim
+from sb3_dair.mlp.extractors import ScaledCombinedExtractor
+
+# Same bounds as stable_baselines3.sac.policies
+LOG_STD_MIN, LOG_STD_MAX = -20, 2
+
+
+def stacked_mlp(
+    n_stack: int, in_features: int, net_arch: list[int], out_features: int, activation_fn: type[nn.Module]
+) -> nn.Sequential:
+    """``n_stack`` independent MLPs ``in -> net_arch... -> out`` (activation after every hidden layer), stacked:
+    ``(S, B, in) -> (S, B, out)``."""
+    widths = [in_features, *net_arch]
+    layers: list[nn.Module] = []
+    for width_in, width_out in itertools.pairwise(widths):
+        layers += [StackedLinear(n_stack, width_in, width_out), activation_fn()]
+    layers.append(StackedLinear(n_stack, widths[-1], out_features))
+    return nn.Sequential(*layers)
+
+
+def squashed_gaussian(
+    mean: th.Tensor, log_std: th.Tensor, deterministic: bool = False
+) -> tuple[th.Tensor, th.Tensor]:
+    """Sample ``tanh(u)``, ``u ~ N(mean, exp(log_std))`` (the mean when ``deterministic``), with the log-density of
+    the squashed sample summed over the last dimension.
+
+    :param mean: ``(..., a)``
+    :param log_std: ``(..., a)``, clamped to SB3's bounds
+    :return: actions ``(..., a)`` in ``[-1, 1]`` and log-probabilities ``(...)``
+    """
+    log_std = th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX)
+    std = log_std.exp()
+    pre_tanh = mean if deterministic else mean + th.randn_like(mean) * std
+    # Gaussian log-density minus log|d tanh(u)/du| = 2 (log 2 - u - softplus(-2u)) (numerically stable form)
+    gaussian = -0.5 * ((pre_tanh - mean) / std).square() - log_std - 0.5 * np.log(2 * np.pi)
+    log_det = 2.0 * (np.log(2.0) - pre_tanh - F.softplus(-2.0 * pre_tanh))
+    return th.tanh(pre_tanh), (gaussian - log_det).sum(-1)
+
+
+class _PerAgentNet(BasePolicy):
+    """Common part of the per-agent MLP actor and critic: agents, action slices and the flattened, scaled state."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        squash_output: bool = False,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor=features_extractor,
+            normalize_images=normalize_images,
+            squash_output=squash_output,
+        )
+        self.n_agents = EntityLayout.from_space(observation_space).n_robots
+        self.agent_action_dim = agent_action_dim(action_space, self.n_agents)
+        self.features_dim = features_dim
+        self.net_arch, self.activation_fn = list(net_arch), activation_fn
+
+    def state_features(self, obs: PyTorchObs) -> th.Tensor:
+        """The flattened, scaled state ``(B, D)``."""
+        return self.extract_features(obs, self.features_extractor)  # type: ignore[return-value]
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            features_extractor=self.features_extractor,
+            features_dim=self.features_dim,
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+        )
+        return data
+
+
+class PerAgentMlpActor(_PerAgentNet):
+    """``N`` squashed-Gaussian MLP actors ``pi_i(a_i | s)``, each over the full state, with their own weights.
+
+    :param observation_space: bimanual_gym Dict space
+    :param action_space: joint ``Box(N * a)``; agent ``i`` owns ``[i * a, (i + 1) * a)``
+    :param features_extractor: flattening extractor (:class:`~sb3_dair.mlp.ScaledCombinedExtractor`)
+    :param features_dim: width ``D`` of the flattened state
+    :param net_arch: hidden widths of every agent's MLP
+    :param activation_fn: activation class
+    :param normalize_images: unused (SB3 interface)
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor,
+            features_dim,
+            net_arch,
+            activation_fn,
+            normalize_images,
+            squash_output=True,
+        )
+        self.net = stacked_mlp(self.n_agents, features_dim, self.net_arch, 2 * self.agent_action_dim, activation_fn)
+
+    def forward_dair(self, obs: PyTorchObs, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, None]:
+        """Sample joint actions with per-agent log-probabilities.
+
+        :return: actions ``(B, N * a)`` in ``[-1, 1]``, log-probabilities ``(B, N)``, ``None`` (no attention)
+        """
+        features = self.state_features(obs)
+        out = self.net(features.unsqueeze(0).expand(self.n_agents, -1, -1))  # (N, B, 2a)
+        mean, log_std = out.transpose(0, 1).chunk(2, dim=-1)  # (B, N, a) each
+        actions, log_prob = squashed_gaussian(mean, log_std, deterministic)
+        return actions.flatten(1), log_prob, None
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.forward_dair(obs, deterministic)[0]
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self(observation, deterministic)
+
+    def action_log_prob(self, obs: PyTorchObs) -> tuple[th.Tensor, th.Tensor]:
+        # Called by stable_baselines3.SAC.train(): refuse instead of training with one joint temperature.
+        raise TypeError(WRONG_ALGORITHM)
+
+
+class PerAgentMlpCritic(_PerAgentNet):
+    """``n_critics`` stacked copies of the per-agent MLP soft Q-functions ``Q_i(s, a_i)``.
+
+    :param observation_space: bimanual_gym Dict space
+    :param action_space: joint ``Box(N * a)``
+    :param features_extractor: flattening extractor (:class:`~sb3_dair.mlp.ScaledCombinedExtractor`)
+    :param features_dim: width ``D`` of the flattened state
+    :param net_arch: hidden widths of every Q-function's MLP
+    :param activation_fn: activation class
+    :param n_critics: number of twin critics ``K``
+    :param normalize_images: unused (SB3 interface)
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int],
+        activation_fn: type[nn.Module] = nn.ReLU,
+        n_critics: int = 2,
+        normalize_images: bool = True,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor, features_dim, net_arch, activation_fn, normalize_images
+        )
+        self.n_critics = n_critics
+        n_heads = n_critics * self.n_agents
+        self.net = stacked_mlp(n_heads, features_dim + self.agent_action_dim, self.net_arch, 1, activation_fn)
+
+    def forward_dair(self, obs: PyTorchObs, actions: th.Tensor) -> tuple[th.Tensor, None]:
+        """Q-values of every critic copy.
+
+        :param actions: joint actions ``(B, N * a)``
+        :return: Q-values ``(n_critics, B, N)`` and ``None`` (no attention)
+        """
+        features = self.state_features(obs)
+        batch, n, k = features.shape[0], self.n_agents, self.n_critics
+        own_actions = actions.reshape(batch, n, self.agent_action_dim).transpose(0, 1)  # (N, B, a)
+        inputs = th.cat([features.unsqueeze(0).expand(n, -1, -1), own_actions], dim=-1)  # (N, B, D + a)
+        q = self.net(inputs.unsqueeze(0).expand(k, -1, -1, -1).reshape(k * n, batch, -1))  # (K * N, B, 1)
+        return q.reshape(k, n, batch).transpose(1, 2), None
+
+    def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
+        """Q-values ``(n_critics, B, N)``."""
+        return self.forward_dair(obs, actions)[0]
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        raise NotImplementedError("a critic does not predict actions")
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
+
+
+class PerAgentMlpPolicy(DairPolicy):
+    """Per-agent MLP actors and twin critics ``Q_i(s, a_i)`` for :class:`sb3_dair.SAC` (paper section 3.1).
+
+    A :class:`~sb3_dair.DairPolicy` in its training contract (per-agent log-probabilities, temperatures and
+    Q-targets), with MLPs over the full flattened state instead of entity attention. It has no attention, so
+    ``dair_coef`` has no effect and :meth:`get_attention` raises. The networks depend on the number of objects, so a
+    model does not transfer across object counts.
+
+    :param observation_space: bimanual_gym Dict space
+    :param action_space: joint ``Box(N * a)``; agent ``i`` owns ``[i * a, (i + 1) * a)``
+    :param lr_schedule: learning rate schedule
+    :param net_arch: hidden widths of every actor and every Q-function
+    :param activation_fn: activation class
+    :param n_critics: number of twin critics
+    :param optimizer_class: optimizer class
+    :param optimizer_kwargs: optimizer keyword arguments, e.g. ``dict(fused=True)``
+    :param features_extractor_class: flattening extractor (default :class:`~sb3_dair.mlp.ScaledCombinedExtractor`)
+    :param features_extractor_kwargs: its keyword arguments, e.g. ``dict(input_scale=10.0)``
+    :param normalize_images: unused (SB3 interface)
+    :param use_sde: not supported, must be ``False``
+    """
+
+    actor: PerAgentMlpActor  # type: ignore[assignment]
+    critic: PerAgentMlpCritic  # type: ignore[assignment]
+    critic_target: PerAgentMlpCritic  # type: ignore[assignment]
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        n_critics: int = 2,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        features_extractor_class: type[BaseFeaturesExtractor] = ScaledCombinedExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        use_sde: bool = False,
+    ) -> None:
+        if use_sde:
+            raise ValueError("PerAgentMlpPolicy does not support gSDE (use_sde=True)")
+        net_arch = [256, 256] if net_arch is None else list(net_arch)
+        if not net_arch or not all(isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in net_arch):
+            raise ValueError(f"net_arch must be a non-empty list of positive ints, got {net_arch!r}")
+        # Skip DairPolicy.__init__ (attention networks); SACPolicy._build then calls our make_actor / make_critic.
+        BasePolicy.__init__(
+            self,
+            observation_space,
+            action_space,
+            features_extractor_class,
+            features_extractor_kwargs,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs={} if optimizer_kwargs is None else optimizer_kwargs,
+            squash_output=True,
+            normalize_images=normalize_images,
+        )
+        self.layout = EntityLayout.from_space(observation_space)
+        agent_action_dim(action_space, self.layout.n_robots)
+        self.net_arch, self.activation_fn, self.n_critics = net_arch, activation_fn, n_critics
+        features_dim = self.make_features_extractor().features_dim
+        base = dict(
+            observation_space=observation_space,
+            action_space=action_space,
+            features_dim=features_dim,
+            net_arch=net_arch,
+            activation_fn=activation_fn,
+            normalize_images=normalize_images,
+        )
+        self.actor_kwargs, self.critic_kwargs = base, dict(base, n_critics=n_critics)
+        self.share_features_extractor = False  # the extractor has no parameters
+        self._build(lr_schedule)
+
+    @property
+    def n_agents(self) -> int:
+        return self.layout.n_robots
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> PerAgentMlpActor:  # type: ignore[override]
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return PerAgentMlpActor(**actor_kwargs).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> PerAgentMlpCritic:  # type: ignore[override]
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return PerAgentMlpCritic(**critic_kwargs).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = BasePolicy._get_constructor_parameters(self)
+        data.update(
+            lr_schedule=self._dummy_schedule,
+            net_arch=self.net_arch,
+            activation_fn=self.activation_fn,
+            n_critics=self.n_critics,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            features_extractor_class=self.features_extractor_class,
+            features_extractor_kwargs=self.features_extractor_kwargs,
+        )
+        return data
+
+    def get_attention(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        raise ValueError("PerAgentMlpPolicy has no attention (only DAIR / Attention models have one)")

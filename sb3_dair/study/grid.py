@@ -1,0 +1,87 @@
+"""Run a study's grid on Ray: locally by default, on a cluster given its address, with no code change.
+
+Each run is one Ray task (``num_cpus = resources.cpus_per_run``, one torch thread each by default), so a local Ray
+with ``resources.num_cpus`` CPUs runs that many side by side and a cluster runs as many as it has CPUs. Finished
+runs (``result.json``) are skipped before anything is submitted; unfinished ones resume from their checkpoints.
+Runs write their files themselves, so on a cluster ``output_dir`` must be on storage every node shares.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from sb3_dair.study.run import RESULT_FILE, execute_run_safely
+from sb3_dair.study.schema import RunSpec, Study
+
+
+def _is_finished(run: RunSpec, output_dir: Path) -> bool:
+    import json
+
+    path = run.directory(output_dir) / RESULT_FILE
+    return path.is_file() and json.loads(path.read_text()).get("status") == "finished"
+
+
+def init_ray(study: Study, address: str | None = None) -> bool:
+    """Connect to the Ray cluster at ``address`` (or ``RAY_ADDRESS``), or start a local one with the study's
+    ``resources.num_cpus``. Returns whether this call started Ray (and should shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    # Every run prints its own progress lines; Ray's log deduplication would fold them into "repeated Nx".
+    os.environ.setdefault("RAY_DEDUP_LOGS", "0")
+    if address:
+        ray.init(address=address, include_dashboard=False)
+    else:
+        ray.init(num_cpus=study.resources["num_cpus"], include_dashboard=False)
+    return True
+
+
+def run_study(study: Study, output_dir: str | Path | None = None, address: str | None = None) -> list[dict[str, Any]]:
+    """Run every unfinished run of ``study`` on Ray and return all runs' results (finished or failed), grid order.
+
+    :param study: a validated study
+    :param output_dir: output folder (default: the study's ``output_dir``)
+    :param address: Ray cluster address (``ray://host:10001`` or ``auto``); default ``RAY_ADDRESS``, else local
+    """
+    import json
+
+    import ray
+
+    output = Path(output_dir or study.output_dir)
+    runs = study.runs()
+    pending = [run for run in runs if not _is_finished(run, output)]
+    print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "
+          f"-> {output}", flush=True)  # fmt: skip
+    results: dict[str, dict[str, Any]] = {}
+    if pending:
+        started_ray = init_ray(study, address)
+        remote = ray.remote(num_cpus=study.resources["cpus_per_run"], max_retries=0)(execute_run_safely)
+        started = time.time()
+        futures = {remote.remote(run, str(output.resolve())): run for run in pending}
+        try:
+            waiting = list(futures)
+            while waiting:
+                done, waiting = ray.wait(waiting, num_returns=1)
+                run = futures[done[0]]
+                try:
+                    result = ray.get(done[0])
+                except Exception as error:  # the worker died (killed, out of memory): the run is failed
+                    result = {"status": "failed", "task": run.task.name, "method": run.method.name, "seed": run.seed,
+                              "error": f"{type(error).__name__}: {error}"}  # fmt: skip
+                results[run.key] = result
+                outcome = "failed" if result["status"] != "finished" else (
+                    f"success {result['final']['success_rate']:.2f}")  # fmt: skip
+                print(f"[study {study.name}] {len(results)}/{len(pending)} done ({(time.time() - started) / 60:.1f} "
+                      f"min): {run.key} {outcome}", flush=True)  # fmt: skip
+        finally:
+            if started_ray:
+                ray.shutdown()
+    for run in runs:
+        if run.key not in results:
+            results[run.key] = json.loads((run.directory(output) / RESULT_FILE).read_text())
+    return [results[run.key] for run in runs]

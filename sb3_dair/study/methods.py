@@ -1,0 +1,82 @@
+"""The study's methods as models: every method gets the same training settings, HER and input normalisation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import stable_baselines3 as sb3
+from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.type_aliases import GymEnv
+
+from sb3_dair.dair import SAC, DairPolicy
+from sb3_dair.maddpg import MADDPG
+from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
+from sb3_dair.study.schema import Method
+
+#: the class that saves and loads each algorithm's models
+ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {
+    "dair": SAC,
+    "sac": sb3.SAC,
+    "per_agent_sac": SAC,
+    "maddpg": MADDPG,
+}
+
+
+def build_model(
+    method: Method, training: dict[str, Any], input_scale: float, env: GymEnv, seed: int, device: str = "cpu"
+) -> BaseAlgorithm:
+    """A fresh model of ``method`` on ``env``.
+
+    Shared by every method: the training settings (``training``, see :data:`sb3_dair.study.schema.TRAINING_FIELDS`),
+    HER with the ``future`` strategy, and the inputs times ``input_scale`` in the first layer of every network
+    (DAIR's :class:`~sb3_dair.dair.policies.EntityExtractor`, :class:`~sb3_dair.mlp.ScaledCombinedExtractor` for the
+    MLP methods), never in the env, so HER's goals stay metric.
+
+    :param method: the method (algorithm and its settings)
+    :param training: training settings
+    :param input_scale: input normalisation factor
+    :param env: the (vectorised) training env
+    :param seed: the run's seed
+    :param device: torch device
+    """
+    settings = method.settings
+    extractor_kwargs = dict(input_scale=input_scale)
+    policy_kwargs: dict[str, Any] = dict(features_extractor_kwargs=extractor_kwargs)
+    if training["fused_adam"]:
+        policy_kwargs["optimizer_kwargs"] = dict(fused=True)
+    common: dict[str, Any] = dict(
+        learning_rate=training["learning_rate"],
+        buffer_size=training["buffer_size"],
+        batch_size=training["batch_size"],
+        gamma=training["gamma"],
+        tau=training["tau"],
+        learning_starts=training["learning_starts"],
+        train_freq=training["train_freq"],
+        gradient_steps=training["gradient_steps"],
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs=dict(n_sampled_goal=training["her_n_sampled_goal"], goal_selection_strategy="future"),
+        seed=seed,
+        device=device,
+        verbose=0,
+    )
+    if method.algo == "dair":
+        policy_kwargs.update(embed_dim=settings["embed_dim"], share_encoders=settings["share_encoders"])
+        return SAC(DairPolicy, env, dair_coef=settings["dair_coef"], policy_kwargs=policy_kwargs, **common)
+    policy_kwargs.update(net_arch=list(settings["net_arch"]))
+    if method.algo == "per_agent_sac":
+        return SAC(PerAgentMlpPolicy, env, policy_kwargs=policy_kwargs, **common)
+    policy_kwargs["features_extractor_class"] = ScaledCombinedExtractor
+    if method.algo == "sac":
+        return sb3.SAC("MultiInputPolicy", env, policy_kwargs=policy_kwargs, **common)
+    if method.algo == "maddpg":
+        policy_kwargs["n_critics"] = settings["n_critics"]
+        return MADDPG(
+            "MultiInputPolicy",
+            env,
+            exploration_noise_std=settings["exploration_noise_std"],
+            other_actions=settings["other_actions"],
+            policy_kwargs=policy_kwargs,
+            **common,
+        )
+    raise ValueError(f"unknown algorithm {method.algo!r}; choose one of {sorted(ALGORITHM_CLASSES)}")

@@ -1,0 +1,183 @@
+"""The study's tables and learning curves, from the per-run files (finished, failed and missing runs all listed).
+
+Written into the output folder:
+
+- ``tables.md``: per task, every criterion as mean +- std over the finished runs, a 95 % percentile-bootstrap
+  confidence interval of the mean and the number of runs ``n`` that define it; the transfer table (trained on the
+  task's object count, evaluated on others); failed and missing runs named.
+- ``summary.csv``: one row per run (status, final criteria, train time).
+- ``curves_<task>.png``: success, domination and conflict of the periodic evaluations against env steps, mean over
+  seeds with a +- one standard deviation band.
+
+The confidence interval resamples runs with replacement within each (task, method) cell: the stratified bootstrap of
+rliable (Agarwal et al., 2021) for one task, computed with ``scipy.stats.bootstrap`` (rliable 1.2 does not import
+with pandas 3 / arch 8 here). With 3 seeds it is wide and coarse: read it as such.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from io import StringIO
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bimanual_gym.metrics import CRITERIA
+from sb3_dair.study.checkpoint import atomic_write_text
+from sb3_dair.study.run import FAILED_FILE, RESULT_FILE
+from sb3_dair.study.schema import Study
+
+LABELS = {
+    "success_rate": "success",
+    "domination_rate": "domination",
+    "conflict_rate": "conflict",
+    "contact_rate": "robot-robot contact",
+    "finish_steps": "finish steps",
+}
+BOOTSTRAP_RESAMPLES = 10_000
+
+
+def collect(study: Study, output_dir: str | Path) -> list[dict[str, Any]]:
+    """Every run of the grid: its ``result.json``, else its ``failed.json``, else ``{"status": "missing"}``."""
+    rows = []
+    for run in study.runs():
+        folder = run.directory(output_dir)
+        base = {"task": run.task.name, "method": run.method.name, "seed": run.seed}
+        for name in (RESULT_FILE, FAILED_FILE):
+            if (folder / name).is_file():
+                rows.append({**base, **json.loads((folder / name).read_text())})
+                break
+        else:
+            rows.append({**base, "status": "missing"})
+    return rows
+
+
+def bootstrap_ci(values: list[float], seed: int = 0) -> tuple[float, float] | None:
+    """95 % percentile-bootstrap confidence interval of the mean of ``values`` (``None`` for fewer than 2)."""
+    if len(values) < 2:
+        return None
+    from scipy import stats
+
+    result = stats.bootstrap(
+        (np.asarray(values, dtype=float),), np.mean, confidence_level=0.95, method="percentile",
+        n_resamples=BOOTSTRAP_RESAMPLES, rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def cell(values: list[float | None], digits: int = 2) -> str:
+    """``mean +- std [CI low, high] (n=k)`` of the defined values; ``-`` when none is defined."""
+    defined = [float(v) for v in values if v is not None and math.isfinite(v)]
+    if not defined:
+        return "- (n=0)"
+    text = f"{np.mean(defined):.{digits}f} ± {np.std(defined):.{digits}f}"
+    interval = bootstrap_ci(defined)
+    if interval is not None:
+        text += f" [{interval[0]:.{digits}f}, {interval[1]:.{digits}f}]"
+    return f"{text} (n={len(defined)})"
+
+
+def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
+    lines = [f"# Study `{study.name}`", "",
+             "Mean ± std over runs, [95 % bootstrap CI of the mean], (n = runs defining the criterion: domination "
+             "needs a touched object, finish steps a success). Evaluation: "
+             f"{study.evaluation['episodes']} {'deterministic' if study.evaluation['deterministic'] else 'stochastic'}"
+             f" episodes per run, env seeds {study.evaluation['seed']}+k.", ""]  # fmt: skip
+    for task in study.tasks.values():
+        task_rows = [row for row in rows if row["task"] == task.name]
+        env_id, _ = task.env()
+        objects = f", {task.n_objects} objects" if task.n_objects else ""
+        lines += [f"## {task.name} (`{env_id}`{objects}, {task.budget} env steps)", ""]
+        header = ["method", "runs", *(LABELS[c] for c in CRITERIA), "train min"]
+        lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        problems = []
+        for method in study.methods.values():
+            runs = [row for row in task_rows if row["method"] == method.name]
+            finished = [row for row in runs if row["status"] == "finished"]
+            for row in runs:
+                if row["status"] != "finished":
+                    problems.append(f"{method.name} seed {row['seed']}: {row['status']}"
+                                    + (f" ({row['error']})" if row.get("error") else ""))  # fmt: skip
+            counts = f"{len(finished)}/{len(runs)}"
+            cells = [cell([row["final"][c] for row in finished], 1 if c == "finish_steps" else 2) for c in CRITERIA]
+            minutes = cell([row["train_seconds"] / 60 for row in finished], 1)
+            lines.append("| " + " | ".join([method.name, counts, *cells, minutes]) + " |")
+        lines.append("")
+        if problems:
+            lines += ["Runs not finished (not in the means above): " + "; ".join(problems) + ".", ""]
+        if task.transfer_n_objects:
+            lines += _transfer_table(study, task, task_rows)
+    return "\n".join(lines)
+
+
+def _transfer_table(study: Study, task: Any, task_rows: list[dict[str, Any]]) -> list[str]:
+    counts = sorted({task.n_objects, *task.transfer_n_objects})
+    lines = [f"### Transfer: success when trained on {task.n_objects} objects, evaluated with M objects",
+             "", "| method | " + " | ".join(f"M = {n}" for n in counts) + " |", "|---|" + "---|" * len(counts)]
+    for method in study.methods.values():
+        finished = [r for r in task_rows if r["method"] == method.name and r["status"] == "finished"]
+        cells = []
+        for n in counts:
+            if n == task.n_objects:
+                cells.append(cell([r["final"]["success_rate"] for r in finished]))
+            elif not method.transferable:
+                cells.append("n/a (input width fixed)")
+            else:
+                cells.append(cell([r["transfer"][str(n)]["success_rate"] for r in finished]))
+        lines.append(f"| {method.name} | " + " | ".join(cells) + " |")
+    return [*lines, ""]
+
+
+def summary_csv(rows: list[dict[str, Any]]) -> str:
+    columns = ["task", "method", "seed", "status", "num_timesteps", "train_seconds", *CRITERIA, "untouched_episodes"]
+    buffer = StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({**row, **(row.get("final") or {})})
+    return buffer.getvalue()
+
+
+def plot_curves(study: Study, rows: list[dict[str, Any]], output_dir: Path) -> list[Path]:
+    """One PNG per task with the periodic evaluations' curves, mean +- std over each method's seeds."""
+    from sb3_dair.plots.curves import plot_learning_curves
+
+    paths = []
+    for task in study.tasks.values():
+        runs: dict[str, list[dict[str, np.ndarray]]] = {}
+        for method in study.methods.values():
+            seeds = []
+            for row in rows:
+                if row["task"] == task.name and row["method"] == method.name and row["status"] == "finished":
+                    curve = {
+                        metric: np.array(
+                            [(p["num_timesteps"], p[metric]) for p in row["curve"] if p[metric] is not None],
+                            dtype=float,
+                        ).reshape(-1, 2)
+                        for metric in ("success_rate", "domination_rate", "conflict_rate")
+                    }
+                    seeds.append(curve)
+            if seeds:
+                runs[method.name] = seeds
+        if not runs or not any(len(seed["success_rate"]) for seeds in runs.values() for seed in seeds):
+            continue
+        path = output_dir / f"curves_{task.name}.png"
+        plot_learning_curves(runs, path, metrics=("success_rate", "domination_rate", "conflict_rate"),
+                             title=f"{study.name}: {task.name}")  # fmt: skip
+        paths.append(path)
+    return paths
+
+
+def write_report(study: Study, output_dir: str | Path | None = None) -> dict[str, Any]:
+    """Write ``tables.md``, ``summary.csv`` and the curve PNGs into the output folder; returns their paths."""
+    output = Path(output_dir or study.output_dir)
+    rows = collect(study, output)
+    atomic_write_text(output / "tables.md", markdown_tables(study, rows))
+    atomic_write_text(output / "summary.csv", summary_csv(rows))
+    pngs = plot_curves(study, rows, output)
+    print(f"[study {study.name}] report: {output / 'tables.md'}, {output / 'summary.csv'}, "
+          f"{', '.join(str(p) for p in pngs) or 'no curves yet'}", flush=True)  # fmt: skip
+    return {"tables": output / "tables.md", "summary": output / "summary.csv", "curves": pngs}

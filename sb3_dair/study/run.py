@@ -1,0 +1,316 @@
+"""One run of a study (task x method x seed): train through its stages with periodic evaluations and checkpoints,
+resume where an interrupted call stopped, then evaluate and write the run's files.
+
+Files of a run (``<output_dir>/runs/<task>/<method>/seed<k>/``)::
+
+    result.json        written last: final metrics, transfer metrics, learning curve, settings (the run is finished)
+    failed.json        the error of the last failed attempt (removed once the run finishes)
+    curve.csv          periodic deterministic evaluations on the target task (env steps, stage, criteria)
+    metrics.csv        final evaluation on the target task and the transfer evaluations (one row per object count)
+    model.zip          the final model (no replay buffer): ``python -m sb3_dair evaluate model.zip ...``
+    stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum)
+    checkpoint/        the resumable checkpoint of an unfinished run (model, replay buffer, state), see
+                       :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+import traceback
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+from bimanual_gym.metrics import CRITERIA
+from sb3_dair.evaluation import evaluate_bimanual, load_model
+from sb3_dair.study.checkpoint import (
+    atomic_save_model,
+    atomic_write_json,
+    atomic_write_text,
+    load_checkpoint,
+    read_checkpoint,
+    remove_checkpoints,
+    save_checkpoint,
+)
+from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model
+from sb3_dair.study.schema import RunSpec
+
+RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
+CURVE_COLUMNS = (
+    "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "untouched_episodes", "episodes", "train_seconds",
+)  # fmt: skip
+
+
+def clean(summary: dict[str, Any]) -> dict[str, Any]:
+    """JSON-safe summary: NaN (a criterion no episode defines) becomes ``None``."""
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in summary.items()}
+
+
+class AnyObjectCountPredictor:
+    """``predict`` of an attention policy on observations of any object count (the DAIR networks do not depend on
+    it), for the learning curve of a curriculum stage on the target task. SB3's ``predict`` would refuse the
+    observations, whose shapes differ from the model's observation space."""
+
+    def __init__(self, model: BaseAlgorithm) -> None:
+        self.policy = model.policy
+
+    def predict(self, observation: dict[str, np.ndarray], deterministic: bool = True) -> tuple[np.ndarray, None]:
+        self.policy.set_training_mode(False)
+        obs = {key: th.as_tensor(value, device=self.policy.device).unsqueeze(0) for key, value in observation.items()}
+        with th.no_grad():
+            action = self.policy._predict(obs, deterministic=deterministic)  # type: ignore[arg-type]
+        return self.policy.unscale_action(action.cpu().numpy())[0], None
+
+
+class StudyCallback(BaseCallback):
+    """Periodic deterministic evaluations on the target task, progress lines and checkpoints during ``learn``.
+
+    :param run: the run
+    :param state: the run state (learning curve, stage, resumes, train time), updated in place and checkpointed
+    :param eval_env: the target task's env
+    :param checkpoint_folder: where checkpoints go
+    :param verbose: print a progress line after every evaluation
+    """
+
+    def __init__(
+        self, run: RunSpec, state: dict[str, Any], eval_env: gym.Env, checkpoint_folder: Path, verbose: int = 1
+    ) -> None:
+        super().__init__(verbose)
+        self.run, self.state, self.eval_env, self.checkpoint_folder = run, state, eval_env, checkpoint_folder
+        self.evaluation = run.study.evaluation
+        self.started = time.time()
+        self.train_seconds_before = float(state.get("train_seconds", 0.0))
+
+    def _on_training_start(self) -> None:
+        steps = self.model.num_timesteps
+        self.next_eval = (steps // self.evaluation["curve_every"] + 1) * self.evaluation["curve_every"]
+        every = self.run.study.checkpoint_every
+        self.next_checkpoint = (steps // every + 1) * every
+        self.started = time.time()
+        self.train_seconds_before = float(self.state.get("train_seconds", 0.0))
+
+    def train_seconds(self) -> float:
+        return self.train_seconds_before + time.time() - self.started
+
+    def _on_step(self) -> bool:
+        steps = self.model.num_timesteps
+        if steps >= self.next_eval:
+            self.next_eval += self.evaluation["curve_every"]
+            self.evaluate()
+        if steps >= self.next_checkpoint:
+            self.next_checkpoint += self.run.study.checkpoint_every
+            self.checkpoint()
+        return True
+
+    def evaluate(self) -> dict[str, Any]:
+        model = self.model
+        same_space = model.observation_space == self.eval_env.observation_space
+        predictor = model if same_space else AnyObjectCountPredictor(model)
+        summary = evaluate_bimanual(
+            predictor,  # type: ignore[arg-type]
+            self.eval_env,
+            n_episodes=self.evaluation["curve_episodes"],
+            seed=self.evaluation["seed"],
+            deterministic=self.evaluation["deterministic"],
+        )
+        stage = self.state["stage"]
+        row = {
+            "num_timesteps": int(model.num_timesteps),
+            "stage": stage + 1,
+            "stage_n_objects": self.run.task.stages_for(self.run.method)[stage].n_objects,
+            **{key: clean(summary)[key] for key in (*CRITERIA, "untouched_episodes", "episodes")},
+            "train_seconds": round(self.train_seconds(), 1),
+        }
+        self.state["curve"].append(row)
+        if self.verbose:
+            print(progress_line(self.run, row), flush=True)
+        return row
+
+    def checkpoint(self) -> None:
+        self.state["train_seconds"] = self.train_seconds()
+        save_checkpoint(self.model, self.checkpoint_folder, self.state)
+
+
+def progress_line(run: RunSpec, row: dict[str, Any]) -> str:
+    def fmt(value: Any) -> str:
+        return "-" if value is None else f"{value:.2f}"
+
+    n_stages = len(run.task.stages_for(run.method))
+    stage = f", stage {row['stage']}/{n_stages}" if n_stages > 1 else ""
+    return (
+        f"[{run.key}] {row['num_timesteps']}/{run.task.budget} steps{stage}: success {fmt(row['success_rate'])}, "
+        f"domination {fmt(row['domination_rate'])}, conflict {fmt(row['conflict_rate'])}, "
+        f"{row['train_seconds'] / 60:.1f} min"
+    )
+
+
+def _make_env(run: RunSpec, n_objects: int | None, n_envs: int, seed: int) -> Any:
+    env_id, kwargs = run.task.env(n_objects)
+    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=kwargs)
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> None:
+    from io import StringIO
+
+    buffer = StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(path, buffer.getvalue())
+
+
+def execute_run(
+    run: RunSpec, output_dir: str | Path, callbacks: Sequence[BaseCallback] = (), verbose: int = 1
+) -> dict[str, Any]:
+    """Train, evaluate and record one run, resuming from its checkpoint; a finished run is returned as it is.
+
+    :param run: the run
+    :param output_dir: the study's output folder
+    :param callbacks: more SB3 callbacks for every ``learn`` call
+    :param verbose: print progress lines
+    :return: the run's ``result.json`` content
+    """
+    folder = run.directory(output_dir)
+    result_path = folder / RESULT_FILE
+    if result_path.is_file():
+        result = json.loads(result_path.read_text())
+        if result.get("status") == "finished":
+            if verbose:
+                print(f"[{run.key}] finished before, skipped", flush=True)
+            return result
+    folder.mkdir(parents=True, exist_ok=True)
+    study, task, method = run.study, run.task, run.method
+    th.set_num_threads(study.resources["torch_threads"])
+    training = study.training_for(method)
+    algorithm = ALGORITHM_CLASSES[method.algo]
+    stages = task.stages_for(method)
+    stage_ends = np.cumsum([stage.steps for stage in stages]).tolist()
+    checkpoint_folder = folder / "checkpoint"
+    eval_env_id, eval_kwargs = task.env()
+    eval_env = gym.make(eval_env_id, **eval_kwargs)
+
+    saved = read_checkpoint(checkpoint_folder)
+    if verbose:
+        where = "from scratch" if saved is None else f"from its checkpoint at {saved['num_timesteps']} steps"
+        print(f"[{run.key}] starting {where}: {len(stages)} stage(s), {task.budget} env steps", flush=True)
+    state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "train_seconds": 0.0}
+    if saved is not None:
+        state = {key: saved[key] for key in state}
+    model: BaseAlgorithm | None = None
+    first = state["stage"] + (1 if state["stage_complete"] else 0)
+    if saved is not None and state["stage_complete"] and first == len(stages):
+        model, _ = load_checkpoint(algorithm, checkpoint_folder, _make_env(run, stages[-1].n_objects, 1, run.seed))
+    for index in range(first, len(stages)):
+        stage = stages[index]
+        env = _make_env(run, stage.n_objects, training["n_envs"], run.seed + 1000 * index)
+        if saved is not None and index == state["stage"] and not state["stage_complete"]:
+            model, _ = load_checkpoint(algorithm, checkpoint_folder, env)
+            buffer_size = model.replay_buffer.size() if isinstance(model, OffPolicyAlgorithm) else 0  # type: ignore[union-attr]
+            state["resumes"].append({"num_timesteps": int(model.num_timesteps), "replay_buffer_size": int(buffer_size)})
+            if verbose:
+                print(f"[{run.key}] resumed at {model.num_timesteps} steps, {buffer_size} buffered", flush=True)
+        elif index == 0:
+            model = build_model(method, training, study.input_scale, env, run.seed)
+        else:
+            from sb3_dair.dair.transfer import transfer
+
+            # Weights, optimiser states and temperatures carry over; the replay buffer restarts empty, so wait for
+            # learning_starts new samples before updating.
+            model = transfer(str(folder / f"stage{index}.zip"), env, device="cpu")
+            model.learning_starts = model.num_timesteps + training["learning_starts"]  # type: ignore[attr-defined]
+            model.set_random_seed(run.seed + 1000 * index)
+        state.update(stage=index, stage_complete=False)
+        callback = StudyCallback(run, state, eval_env, checkpoint_folder, verbose)
+        remaining = int(stage_ends[index] - model.num_timesteps)
+        if remaining > 0:
+            model.learn(remaining, callback=[callback, *callbacks], reset_num_timesteps=False)
+        state.update(stage_complete=True, train_seconds=callback.train_seconds())
+        if index + 1 < len(stages):  # the next stage starts from it; the last stage's model is model.zip
+            atomic_save_model(model, folder / f"stage{index + 1}.zip")
+        save_checkpoint(model, checkpoint_folder, state)
+    assert model is not None
+    return _finish(run, folder, model, state, eval_env)
+
+
+def _finish(run: RunSpec, folder: Path, model: BaseAlgorithm, state: dict[str, Any], eval_env: gym.Env) -> dict:
+    """Final and transfer evaluations, the run's files, and the removal of its checkpoint."""
+    study, task, method = run.study, run.task, run.method
+    evaluation = study.evaluation
+    protocol = dict(
+        n_episodes=evaluation["episodes"], seed=evaluation["seed"], deterministic=evaluation["deterministic"]
+    )
+    atomic_save_model(model, folder / "model.zip")
+    final = clean(evaluate_bimanual(model, eval_env, **protocol))
+    rows = [{"kind": "final", "n_objects": task.n_objects, **final}]
+    transfer: dict[str, Any] = {}
+    for n_objects in task.transfer_n_objects:
+        if not method.transferable:
+            transfer[str(n_objects)] = None  # the MLP networks' input width depends on the object count
+            continue
+        env_id, kwargs = task.env(n_objects)
+        env = gym.make(env_id, **kwargs)
+        loaded, _, _ = load_model(folder / "model.zip", env, algo="dair")
+        transfer[str(n_objects)] = clean(evaluate_bimanual(loaded, env, **protocol))
+        rows.append({"kind": "transfer", "n_objects": n_objects, **transfer[str(n_objects)]})
+        env.close()
+    env_id, env_kwargs = task.env()
+    result = {
+        "status": "finished",
+        "study": study.name,
+        "task": task.name,
+        "method": method.name,
+        "algo": method.algo,
+        "seed": run.seed,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "settings": method.settings,
+        "training": study.training_for(method),
+        "input_scale": study.input_scale,
+        "budget": task.budget,
+        "stages": [{"n_objects": s.n_objects, "steps": s.steps} for s in task.stages_for(method)],
+        "num_timesteps": int(model.num_timesteps),
+        "train_seconds": round(float(state["train_seconds"]), 1),
+        "evaluation_protocol": evaluation,
+        "final": final,
+        "transfer": transfer,
+        "curve": state["curve"],
+        "resumes": state["resumes"],
+    }
+    _write_csv(folder / "curve.csv", state["curve"], CURVE_COLUMNS)
+    metric_columns = ("kind", "n_objects", "episodes", *CRITERIA, *(f"{c}_std" for c in CRITERIA), "untouched_episodes")
+    _write_csv(folder / "metrics.csv", rows, metric_columns)
+    atomic_write_json(folder / RESULT_FILE, result)
+    (folder / FAILED_FILE).unlink(missing_ok=True)
+    remove_checkpoints(folder / "checkpoint")
+    eval_env.close()
+    return result
+
+
+def execute_run_safely(run: RunSpec, output_dir: str | Path, verbose: int = 1) -> dict[str, Any]:
+    """:func:`execute_run`, with a failure recorded in ``failed.json`` and returned (``status: failed``) instead
+    of raised, so that one failed run neither stops the grid nor disappears from the tables."""
+    try:
+        return execute_run(run, output_dir, verbose=verbose)
+    except Exception as error:  # every failure must reach the tables
+        failure = {
+            "status": "failed",
+            "task": run.task.name,
+            "method": run.method.name,
+            "seed": run.seed,
+            "error": f"{type(error).__name__}: {error}",
+            "traceback": traceback.format_exc(),
+        }
+        atomic_write_json(run.directory(output_dir) / FAILED_FILE, failure)
+        print(f"[{run.key}] FAILED: {failure['error']}", flush=True)
+        return failure
