@@ -13,6 +13,7 @@ from sb3_dair.dair import (
     transfer,
 )
 from sb3_dair.maddpg import MADDPG
+from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
 
 __all__ = [
     "CPU_ENV_ID",
@@ -21,6 +22,8 @@ __all__ = [
     "SAC",
     "DairPolicy",
     "EntityAttentionNet",
+    "PerAgentMlpPolicy",
+    "ScaledCombinedExtractor",
     "cpu_env_kwargs",
     "cpu_preset",
     "dair_penalty",

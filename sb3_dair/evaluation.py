@@ -39,6 +39,7 @@ ALGORITHMS: dict[str, tuple[str, str]] = {
 #: module prefix of a saved ``policy_class`` -> algorithm (DDPG and A2C are read as TD3 and PPO: same policies)
 _POLICY_MODULES = (
     ("sb3_dair.dair", "dair"),
+    ("sb3_dair.mlp", "dair"),  # the per-agent SAC+MLP policy trains with sb3_dair.SAC
     ("sb3_dair.maddpg", "maddpg"),
     ("stable_baselines3.sac", "sac"),
     ("stable_baselines3.td3", "td3"),

@@ -15,27 +15,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from sb3_dair.study.schema import Study, StudyError, load_study
-
-
-def check_models(study: Study) -> None:
-    """Build every (task, method) model once on its first stage's env (small buffer), so that a setting the
-    algorithm refuses fails here, before any run starts."""
-    from stable_baselines3.common.env_util import make_vec_env
-
-    from sb3_dair.study.methods import build_model
-
-    for task in study.tasks.values():
-        for method in study.methods.values():
-            env_id, kwargs = task.env(task.stages_for(method)[0].n_objects)
-            env = make_vec_env(env_id, n_envs=1, env_kwargs=kwargs)
-            training = {**study.training_for(method), "buffer_size": 1_000}
-            try:
-                build_model(method, training, study.input_scale, env, seed=0)
-            except Exception as error:
-                raise StudyError(f"task {task.name}, method {method.name}: cannot build the model: {error}") from error
-            finally:
-                env.close()
+from sb3_dair.study.methods import check_study
+from sb3_dair.study.schema import StudyError, load_study
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -54,8 +35,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         study = load_study(args.study)
-        if args.command in ("validate", "run"):
-            check_models(study)
+        if args.command == "validate":  # run_study checks it too, before any run starts
+            check_study(study)
     except StudyError as error:
         print(error, file=sys.stderr)
         return 2
@@ -67,7 +48,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "run":
         from sb3_dair.study.grid import run_study
 
-        results = run_study(study, args.out, args.address)
+        try:
+            results = run_study(study, args.out, args.address)
+        except StudyError as error:
+            print(error, file=sys.stderr)
+            return 2
         if not args.no_report:
             from sb3_dair.study.report import write_report
 

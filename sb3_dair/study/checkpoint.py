@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -102,7 +103,10 @@ def load_checkpoint(
         env = VecNormalize.load(str(directory / "vecnormalize.pkl"), env)
     model = algorithm.load(directory / "model.zip", env=env, device=device, **kwargs)
     if isinstance(model, OffPolicyAlgorithm) and (directory / "replay_buffer.pkl").is_file():
-        model.load_replay_buffer(directory / "replay_buffer.pkl")
+        with warnings.catch_warnings():
+            # HER's warning is for resuming in the same episode; the env restarts here, so truncating is right.
+            warnings.filterwarnings("ignore", message="The last trajectory in the replay buffer will be truncated")
+            model.load_replay_buffer(directory / "replay_buffer.pkl", truncate_last_traj=True)
     model._last_obs = None  # type: ignore[assignment]  # the env restarts: begin a new episode
     return model, state
 

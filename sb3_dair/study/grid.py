@@ -13,8 +13,13 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sb3_dair.study.methods import check_study
 from sb3_dair.study.run import RESULT_FILE, execute_run_safely
 from sb3_dair.study.schema import RunSpec, Study
+
+# Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
+# "repeated Nx across cluster".
+os.environ.setdefault("RAY_DEDUP_LOGS", "0")
 
 
 def _is_finished(run: RunSpec, output_dir: Path) -> bool:
@@ -32,8 +37,6 @@ def init_ray(study: Study, address: str | None = None) -> bool:
     if ray.is_initialized():
         return False
     address = address or os.environ.get("RAY_ADDRESS") or None
-    # Every run prints its own progress lines; Ray's log deduplication would fold them into "repeated Nx".
-    os.environ.setdefault("RAY_DEDUP_LOGS", "0")
     if address:
         ray.init(address=address, include_dashboard=False)
     else:
@@ -53,6 +56,7 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     import ray
 
     output = Path(output_dir or study.output_dir)
+    check_study(study)  # a setting no model accepts fails here, before any run starts
     runs = study.runs()
     pending = [run for run in runs if not _is_finished(run, output)]
     print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import stable_baselines3 as sb3
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.type_aliases import GymEnv
 
 from sb3_dair.dair import SAC, DairPolicy
 from sb3_dair.maddpg import MADDPG
 from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
-from sb3_dair.study.schema import Method
+from sb3_dair.study.schema import Method, Study, StudyError
 
 #: the class that saves and loads each algorithm's models
 ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {
@@ -80,3 +82,31 @@ def build_model(
             **common,
         )
     raise ValueError(f"unknown algorithm {method.algo!r}; choose one of {sorted(ALGORITHM_CLASSES)}")
+
+
+def check_study(study: Study) -> None:
+    """Build every (task, method) model once on its first stage's env (small buffer), so that a setting the
+    algorithm refuses fails here, before any run starts; and check that every stage collects whole episodes before
+    its first update (HER samples only from finished episodes)."""
+    for task in study.tasks.values():
+        for method in study.methods.values():
+            training = {**study.training_for(method), "buffer_size": 1_000}
+            for number, stage in enumerate(task.stages_for(method), start=1):
+                env_id, kwargs = task.env(stage.n_objects)
+                env = gym.make(env_id, **kwargs)
+                needed = training["n_envs"] * env.unwrapped.max_episode_steps  # type: ignore[attr-defined]
+                env.close()
+                if training["learning_starts"] < needed:
+                    raise StudyError(
+                        f"task {task.name}, method {method.name}, stage {number}: training.learning_starts "
+                        f"({training['learning_starts']}) must be at least n_envs x episode length ({needed}): HER "
+                        "samples only from finished episodes, and every stage starts with an empty replay buffer"
+                    )
+            env_id, kwargs = task.env(task.stages_for(method)[0].n_objects)
+            env = make_vec_env(env_id, n_envs=1, env_kwargs=kwargs)
+            try:
+                build_model(method, training, study.input_scale, env, seed=0)
+            except Exception as error:
+                raise StudyError(f"task {task.name}, method {method.name}: cannot build the model: {error}") from error
+            finally:
+                env.close()

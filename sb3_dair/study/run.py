@@ -94,9 +94,8 @@ class StudyCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         steps = self.model.num_timesteps
-        self.next_eval = (steps // self.evaluation["curve_every"] + 1) * self.evaluation["curve_every"]
-        every = self.run.study.checkpoint_every
-        self.next_checkpoint = (steps // every + 1) * every
+        self.next_eval = _next_multiple(steps, self.evaluation["curve_every"])
+        self.next_checkpoint = _next_multiple(steps, self.run.study.checkpoint_every)
         self.started = time.time()
         self.train_seconds_before = float(self.state.get("train_seconds", 0.0))
 
@@ -104,14 +103,18 @@ class StudyCallback(BaseCallback):
         return self.train_seconds_before + time.time() - self.started
 
     def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        # Here, not in _on_step: SB3 calls _on_step before it stores the step's transitions, so a checkpoint written
+        # there would count one vectorised step more than its replay buffer holds.
         steps = self.model.num_timesteps
         if steps >= self.next_eval:
-            self.next_eval += self.evaluation["curve_every"]
+            self.next_eval = _next_multiple(steps, self.evaluation["curve_every"])
             self.evaluate()
         if steps >= self.next_checkpoint:
-            self.next_checkpoint += self.run.study.checkpoint_every
+            self.next_checkpoint = _next_multiple(steps, self.run.study.checkpoint_every)
             self.checkpoint()
-        return True
 
     def evaluate(self) -> dict[str, Any]:
         model = self.model
@@ -140,6 +143,11 @@ class StudyCallback(BaseCallback):
     def checkpoint(self) -> None:
         self.state["train_seconds"] = self.train_seconds()
         save_checkpoint(self.model, self.checkpoint_folder, self.state)
+
+
+def _next_multiple(steps: int, every: int) -> int:
+    """The first multiple of ``every`` after ``steps``."""
+    return (steps // every + 1) * every
 
 
 def progress_line(run: RunSpec, row: dict[str, Any]) -> str:

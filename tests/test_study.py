@@ -1,0 +1,219 @@
+"""The study runner: validation of study files, a tiny grid end to end on a real local Ray, resume from checkpoints
+with the replay buffer, skipped finished runs and failed runs reported."""
+
+import copy
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
+from sb3_dair.study.checkpoint import read_checkpoint
+from sb3_dair.study.run import execute_run_safely
+
+STUDIES = Path(__file__).resolve().parent.parent / "studies"
+
+TINY = {
+    "name": "tiny",
+    "seeds": [0, 1],
+    "checkpoint_every": 100,
+    "training": {"n_envs": 1, "buffer_size": 2000, "batch_size": 32, "learning_starts": 60, "gradient_steps": 1},
+    "resources": {"num_cpus": 2},
+    "evaluation": {"episodes": 2, "curve_every": 100, "curve_episodes": 1},
+    "methods": {
+        "dair": {"algo": "dair", "embed_dim": 8},
+        "sac_mlp": {"algo": "sac", "net_arch": [16]},
+    },
+    "tasks": {
+        "rearrange": {
+            "config": "point_rearrange",
+            "n_objects": 2,
+            "budget": 300,
+            "curriculum": [{"n_objects": 1, "steps": 100}, {"n_objects": 2, "steps": 200}],
+            "transfer_n_objects": [1, 3],
+        }
+    },
+}
+
+
+def tiny(**changes):
+    content = copy.deepcopy(TINY)
+    content.update(changes)
+    return parse_study(content)
+
+
+def test_committed_study_files_are_valid():
+    full = load_study(STUDIES / "cpu_repro.yaml")
+    assert set(full.methods) == {"dair", "attention", "sac_mlp", "per_agent_sac_mlp", "maddpg"}
+    assert len(full.seeds) >= 3 and {"rearrange_2disc", "push_door"} <= set(full.tasks)
+    assert full.methods["attention"].settings["dair_coef"] == 0 and full.methods["dair"].settings["dair_coef"] > 0
+    # every method gets the same training settings
+    assert all(not method.training for method in full.methods.values())
+    load_study(STUDIES / "smoke.yaml")
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"colour": "red"}, "study: unknown key 'colour'"),
+        ({"seeds": [0, 0]}, "seeds: must be distinct"),
+        ({"seeds": "0"}, "seeds: must be a non-empty list of ints >= 0"),
+        ({"input_scale": 0}, "input_scale: must be a number > 0"),
+        ({"training": {"batch_size": 0}}, "training.batch_size: must be an int >= 1"),
+        ({"training": {"learning_rate": "1e-3"}}, "training.learning_rate: must be a number > 0"),
+        ({"training": {"lr": 0.1}}, "training: unknown key 'lr'"),
+        ({"evaluation": {"deterministic": "yes"}}, "evaluation.deterministic: must be true or false"),
+        ({"methods": {"dair": {"algo": "ppo"}}}, "methods.dair.algo: must be one of"),
+        ({"methods": {"dair": {"algo": "sac", "embed_dim": 8}}}, "methods.dair: unknown key 'embed_dim'"),
+        ({"methods": {"m": {"algo": "maddpg", "other_actions": "mine"}}}, "methods.m.other_actions: must be one of"),
+    ],
+)
+def test_invalid_study_files_are_refused_with_the_path_of_the_problem(change, message):
+    with pytest.raises(StudyError, match=message.replace("(", r"\(").replace("[", r"\[")):
+        tiny(**change)
+
+
+def test_every_problem_is_reported_at_once_and_task_rules_are_checked():
+    tasks = {
+        "bad": {"config": "point_rearrange", "n_objects": 2, "budget": 300,
+                "curriculum": [{"n_objects": 1, "steps": 100}, {"n_objects": 3, "steps": 100}]},
+        "door": {"config": "point_push_door", "budget": 100, "n_objects": 2, "transfer_n_objects": [3]},
+        "nope": {"config": "fetch_everything", "budget": -1},
+    }  # fmt: skip
+    with pytest.raises(StudyError) as error:
+        tiny(tasks=tasks, seeds=[-1])
+    text = str(error.value)
+    for expected in (
+        "seeds: must be a list of ints >= 0",
+        "tasks.bad.curriculum: the last stage must have the task's n_objects (2)",
+        "tasks.bad.curriculum: the stages' steps add up to 200, not the budget 300",
+        "tasks.door.n_objects: configuration 'point_push_door' has a fixed number of objects",
+        "tasks.door.transfer_n_objects: configuration 'point_push_door' has a fixed number of objects",
+        "tasks.nope.config: must be one of",
+        "tasks.nope.budget: must be an int >= 1",
+    ):
+        assert expected in text, (expected, text)
+
+
+def test_study_files_are_never_executed(tmp_path):
+    path = tmp_path / "evil.yaml"
+    path.write_text("name: !!python/object/apply:os.system ['echo pwned']\n")
+    with pytest.raises(StudyError, match="not valid YAML"):
+        load_study(path)
+
+
+def _read_csv(path):
+    with open(path, newline="") as file:
+        return list(csv.DictReader(file))
+
+
+def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
+    study = tiny()
+    results = run_study(study, tmp_path)
+    assert [r["status"] for r in results] == ["finished"] * 4
+    for result in results:
+        folder = tmp_path / "runs" / "rearrange" / result["method"] / f"seed{result['seed']}"
+        assert result["num_timesteps"] == 300 and result["budget"] == 300
+        assert {"model.zip", "result.json", "curve.csv", "metrics.csv"} <= {p.name for p in folder.iterdir()}
+        assert not (folder / "checkpoint").exists()  # replay buffers are removed once the run is finished
+        curve = _read_csv(folder / "curve.csv")
+        assert [int(row["num_timesteps"]) for row in curve] == [100, 200, 300]
+        assert 0.0 <= float(curve[-1]["success_rate"]) <= 1.0
+        metrics = {int(row["n_objects"]): row for row in _read_csv(folder / "metrics.csv")}
+        if result["method"] == "dair":  # curriculum 1 -> 2 discs, then evaluated on 1 and 3 discs
+            assert [s["n_objects"] for s in result["stages"]] == [1, 2] and (folder / "stage1.zip").is_file()
+            assert [int(row["stage"]) for row in curve] == [1, 2, 2]
+            assert set(metrics) == {1, 2, 3} and result["transfer"]["3"]["episodes"] == 2
+        else:  # the MLP trains on the target count for the whole budget and cannot transfer
+            assert result["stages"] == [{"n_objects": 2, "steps": 300}]
+            assert set(metrics) == {2} and result["transfer"] == {"1": None, "3": None}
+        for key in ("success_rate", "domination_rate", "conflict_rate", "contact_rate", "finish_steps"):
+            assert key in result["final"]
+    report = write_report(study, tmp_path)
+    tables = report["tables"].read_text()
+    assert "| dair | 2/2 |" in tables and "| sac_mlp | 2/2 |" in tables and "(n=2)" in tables
+    assert "n/a (input width fixed)" in tables and "M = 3" in tables
+    assert [p.name for p in report["curves"]] == ["curves_rearrange.png"]
+    assert report["curves"][0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(_read_csv(report["summary"])) == 4
+
+
+class Interrupt(BaseCallback):
+    """Stops the process-like way a kill would: raises once the run has written a checkpoint past ``after`` steps."""
+
+    def __init__(self, folder, after):
+        super().__init__()
+        self.folder, self.after = folder, after
+
+    def _on_step(self):
+        state = read_checkpoint(self.folder)
+        if state is not None and state["num_timesteps"] >= self.after:
+            raise KeyboardInterrupt
+        return True
+
+
+def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(tmp_path):
+    study = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}}, seeds=[0])
+    run = study.runs()[0]
+    folder = run.directory(tmp_path)
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(run, tmp_path, callbacks=[Interrupt(folder / "checkpoint", after=200)], verbose=0)
+    state = read_checkpoint(folder / "checkpoint")
+    assert state["num_timesteps"] == 200 and state["stage"] == 1 and not (folder / "result.json").exists()
+    checkpoint = folder / "checkpoint" / state["directory"]
+    assert {p.name for p in checkpoint.iterdir()} == {"model.zip", "replay_buffer.pkl"}
+    curve_before = state["curve"]
+
+    result = execute_run(run, tmp_path, verbose=0)
+    # Stage 2 had collected 100 transitions (steps 101-200) into its fresh replay buffer when the run stopped
+    assert result["resumes"] == [{"num_timesteps": 200, "replay_buffer_size": 100 // study.training["n_envs"]}]
+    assert result["num_timesteps"] == 300
+    assert result["curve"][: len(curve_before)] == curve_before and result["curve"][-1]["num_timesteps"] == 300
+
+    # A finished run is skipped: nothing is trained or rewritten
+    stamp = (folder / "result.json").stat().st_mtime_ns
+    assert execute_run(run, tmp_path, verbose=0) == result
+    assert (folder / "result.json").stat().st_mtime_ns == stamp
+
+
+def test_a_failed_run_is_recorded_and_reported(tmp_path):
+    study = tiny(seeds=[0])
+    good, _ = study.runs()
+    broken = copy.deepcopy(good)
+    object.__setattr__(broken.method, "settings", {**broken.method.settings, "embed_dim": 0})  # past validation
+    failure = execute_run_safely(broken, tmp_path, verbose=0)
+    assert failure["status"] == "failed" and "Error" in failure["error"]
+    assert json.loads((broken.directory(tmp_path) / "failed.json").read_text())["status"] == "failed"
+    tables = write_report(study, tmp_path)["tables"].read_text()
+    assert "| dair | 0/1 |" in tables and "dair seed 0: failed" in tables
+    assert "sac_mlp seed 0: missing" in tables
+
+
+def test_cli_validate(tmp_path, capsys):
+    from sb3_dair.study.__main__ import main
+
+    assert main(["validate", str(STUDIES / "smoke.yaml")]) == 0
+    assert "valid; 4 runs" in capsys.readouterr().out
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**TINY, "methods": {"dair": {"algo": "dair", "embed_dim": 8, "depth": 3}}}))
+    assert main(["validate", str(bad)]) == 2
+    assert "methods.dair: unknown key 'depth'" in capsys.readouterr().err
+
+
+def test_task_configurations():
+    from bimanual_gym.configs import config_kwargs, point_rearrange_kwargs
+    from sb3_dair import cpu_env_kwargs
+
+    # The CPU preset's one-disc task is the study's Rearrange geometry with one disc
+    assert point_rearrange_kwargs(1) == cpu_env_kwargs()
+    env_id, kwargs = config_kwargs("point_push_door")
+    assert env_id == "BimanualPointPushDoor-v0" and kwargs == {"reward_type": "informative"}
+    with pytest.raises(ValueError, match="fixed number of objects"):
+        config_kwargs("point_push_door", 2)
+    with pytest.raises(ValueError, match="unknown task configuration"):
+        config_kwargs("fetch_everything")
+    with pytest.raises(ValueError, match="n_objects must be an int >= 1"):
+        point_rearrange_kwargs(0)
