@@ -34,6 +34,8 @@ resources:
   num_cpus: 2
   cpus_per_run: 1
   torch_threads: 1
+  gpus_per_run: 0
+  device: cpu
 
 # Deterministic evaluation on fixed env seeds 100000 + k, the same episodes for every method and run seed.
 evaluation:

@@ -217,3 +217,24 @@ def test_task_configurations():
         config_kwargs("fetch_everything")
     with pytest.raises(ValueError, match="n_objects must be an int >= 1"):
         point_rearrange_kwargs(0)
+
+
+def test_a_run_stopped_after_training_is_evaluated_without_training_again(tmp_path, monkeypatch):
+    import sb3_dair.study.run as run_module
+
+    study = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [16]}}, seeds=[0])
+    run = study.runs()[0]
+    finish = run_module._finish
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt  # killed during the final evaluation
+
+    monkeypatch.setattr(run_module, "_finish", stop)
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(run, tmp_path, verbose=0)
+    state = read_checkpoint(run.directory(tmp_path) / "checkpoint")
+    assert state["num_timesteps"] == 300 and state["stage_complete"]
+    monkeypatch.setattr(run_module, "_finish", finish)
+    result = execute_run(run, tmp_path, verbose=0)
+    assert result["status"] == "finished" and result["num_timesteps"] == 300 and result["resumes"] == []
+    assert [row["num_timesteps"] for row in result["curve"]] == [100, 200, 300]

@@ -64,7 +64,10 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     results: dict[str, dict[str, Any]] = {}
     if pending:
         started_ray = init_ray(study, address)
-        remote = ray.remote(num_cpus=study.resources["cpus_per_run"], max_retries=0)(execute_run_safely)
+        resources = study.resources
+        remote = ray.remote(num_cpus=resources["cpus_per_run"], num_gpus=resources["gpus_per_run"], max_retries=0)(
+            execute_run_safely
+        )
         started = time.time()
         futures = {remote.remote(run, str(output.resolve())): run for run in pending}
         try:

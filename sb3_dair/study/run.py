@@ -201,6 +201,7 @@ def execute_run(
     study, task, method = run.study, run.task, run.method
     th.set_num_threads(study.resources["torch_threads"])
     training = study.training_for(method)
+    device = study.resources["device"]
     algorithm = ALGORITHM_CLASSES[method.algo]
     stages = task.stages_for(method)
     stage_ends = np.cumsum([stage.steps for stage in stages]).tolist()
@@ -218,24 +219,25 @@ def execute_run(
     model: BaseAlgorithm | None = None
     first = state["stage"] + (1 if state["stage_complete"] else 0)
     if saved is not None and state["stage_complete"] and first == len(stages):
-        model, _ = load_checkpoint(algorithm, checkpoint_folder, _make_env(run, stages[-1].n_objects, 1, run.seed))
+        last_env = _make_env(run, stages[-1].n_objects, training["n_envs"], run.seed)
+        model, _ = load_checkpoint(algorithm, checkpoint_folder, last_env, device=device)
     for index in range(first, len(stages)):
         stage = stages[index]
         env = _make_env(run, stage.n_objects, training["n_envs"], run.seed + 1000 * index)
         if saved is not None and index == state["stage"] and not state["stage_complete"]:
-            model, _ = load_checkpoint(algorithm, checkpoint_folder, env)
+            model, _ = load_checkpoint(algorithm, checkpoint_folder, env, device=device)
             buffer_size = model.replay_buffer.size() if isinstance(model, OffPolicyAlgorithm) else 0  # type: ignore[union-attr]
             state["resumes"].append({"num_timesteps": int(model.num_timesteps), "replay_buffer_size": int(buffer_size)})
             if verbose:
                 print(f"[{run.key}] resumed at {model.num_timesteps} steps, {buffer_size} buffered", flush=True)
         elif index == 0:
-            model = build_model(method, training, study.input_scale, env, run.seed)
+            model = build_model(method, training, study.input_scale, env, run.seed, device=device)
         else:
             from sb3_dair.dair.transfer import transfer
 
             # Weights, optimiser states and temperatures carry over; the replay buffer restarts empty, so wait for
             # learning_starts new samples before updating.
-            model = transfer(str(folder / f"stage{index}.zip"), env, device="cpu")
+            model = transfer(str(folder / f"stage{index}.zip"), env, device=device)
             model.learning_starts = model.num_timesteps + training["learning_starts"]  # type: ignore[attr-defined]
             model.set_random_seed(run.seed + 1000 * index)
         state.update(stage=index, stage_complete=False)
@@ -248,10 +250,12 @@ def execute_run(
             atomic_save_model(model, folder / f"stage{index + 1}.zip")
         save_checkpoint(model, checkpoint_folder, state)
     assert model is not None
-    return _finish(run, folder, model, state, eval_env)
+    return _finish(run, folder, model, state, eval_env, verbose)
 
 
-def _finish(run: RunSpec, folder: Path, model: BaseAlgorithm, state: dict[str, Any], eval_env: gym.Env) -> dict:
+def _finish(
+    run: RunSpec, folder: Path, model: BaseAlgorithm, state: dict[str, Any], eval_env: gym.Env, verbose: int
+) -> dict[str, Any]:
     """Final and transfer evaluations, the run's files, and the removal of its checkpoint."""
     study, task, method = run.study, run.task, run.method
     evaluation = study.evaluation
@@ -268,7 +272,7 @@ def _finish(run: RunSpec, folder: Path, model: BaseAlgorithm, state: dict[str, A
             continue
         env_id, kwargs = task.env(n_objects)
         env = gym.make(env_id, **kwargs)
-        loaded, _, _ = load_model(folder / "model.zip", env, algo="dair")
+        loaded, _, _ = load_model(folder / "model.zip", env, algo="dair", device=study.resources["device"])
         transfer[str(n_objects)] = clean(evaluate_bimanual(loaded, env, **protocol))
         rows.append({"kind": "transfer", "n_objects": n_objects, **transfer[str(n_objects)]})
         env.close()
@@ -299,6 +303,8 @@ def _finish(run: RunSpec, folder: Path, model: BaseAlgorithm, state: dict[str, A
     metric_columns = ("kind", "n_objects", "episodes", *CRITERIA, *(f"{c}_std" for c in CRITERIA), "untouched_episodes")
     _write_csv(folder / "metrics.csv", rows, metric_columns)
     atomic_write_json(folder / RESULT_FILE, result)
+    if verbose:
+        print(f"[{run.key}] finished: success {final['success_rate']:.2f} ({final['episodes']} episodes)", flush=True)
     (folder / FAILED_FILE).unlink(missing_ok=True)
     remove_checkpoints(folder / "checkpoint")
     eval_env.close()

@@ -136,6 +136,8 @@ RESOURCES_FIELDS: dict[str, tuple[Callable[[Any], Any], Any]] = {
     "num_cpus": (_int(1), 2),
     "cpus_per_run": (_float(0, open_min=True), 1.0),
     "torch_threads": (_int(1), 1),
+    "gpus_per_run": (_float(0), 0.0),
+    "device": (_choice("cpu", "cuda", "auto"), "cpu"),
 }
 EVALUATION_FIELDS: dict[str, tuple[Callable[[Any], Any], Any]] = {
     "episodes": (_int(1), 50),
