@@ -238,3 +238,20 @@ def test_a_run_stopped_after_training_is_evaluated_without_training_again(tmp_pa
     result = execute_run(run, tmp_path, verbose=0)
     assert result["status"] == "finished" and result["num_timesteps"] == 300 and result["resumes"] == []
     assert [row["num_timesteps"] for row in result["curve"]] == [100, 200, 300]
+
+
+def test_a_run_is_never_resumed_or_skipped_under_changed_settings(tmp_path):
+    mlp = {"sac_mlp": {"algo": "sac", "net_arch": [16]}}
+    run = tiny(methods=mlp, seeds=[0]).runs()[0]
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(run, tmp_path, callbacks=[Interrupt(run.directory(tmp_path) / "checkpoint", after=100)], verbose=0)
+    changed = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [32]}}, seeds=[0]).runs()[0]
+    with pytest.raises(ValueError, match=r"was made with other settings \(changed: method\)"):
+        execute_run(changed, tmp_path, verbose=0)
+    execute_run(run, tmp_path, verbose=0)
+    # checkpoint_every does not change the result: the finished run is skipped
+    assert execute_run(tiny(methods=mlp, seeds=[0], checkpoint_every=50).runs()[0], tmp_path, verbose=0)["resumes"]
+    tasks = copy.deepcopy(TINY["tasks"])
+    tasks["rearrange"]["transfer_n_objects"] = [4]
+    with pytest.raises(ValueError, match=r"changed: task"):
+        execute_run(tiny(methods=mlp, seeds=[0], tasks=tasks).runs()[0], tmp_path, verbose=0)

@@ -14,19 +14,12 @@ from pathlib import Path
 from typing import Any
 
 from sb3_dair.study.methods import check_study
-from sb3_dair.study.run import RESULT_FILE, execute_run_safely
-from sb3_dair.study.schema import RunSpec, Study
+from sb3_dair.study.run import RESULT_FILE, execute_run_safely, is_finished
+from sb3_dair.study.schema import Study
 
 # Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
 # "repeated Nx across cluster".
 os.environ.setdefault("RAY_DEDUP_LOGS", "0")
-
-
-def _is_finished(run: RunSpec, output_dir: Path) -> bool:
-    import json
-
-    path = run.directory(output_dir) / RESULT_FILE
-    return path.is_file() and json.loads(path.read_text()).get("status") == "finished"
 
 
 def init_ray(study: Study, address: str | None = None) -> bool:
@@ -58,7 +51,7 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     output = Path(output_dir or study.output_dir)
     check_study(study)  # a setting no model accepts fails here, before any run starts
     runs = study.runs()
-    pending = [run for run in runs if not _is_finished(run, output)]
+    pending = [run for run in runs if not is_finished(run, output)]
     print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "
           f"-> {output}", flush=True)  # fmt: skip
     results: dict[str, dict[str, Any]] = {}

@@ -27,7 +27,7 @@ import numpy as np
 
 from bimanual_gym.metrics import CRITERIA
 from sb3_dair.study.checkpoint import atomic_write_text
-from sb3_dair.study.run import FAILED_FILE, RESULT_FILE
+from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, is_finished
 from sb3_dair.study.schema import Study
 
 LABELS = {
@@ -41,15 +41,18 @@ BOOTSTRAP_RESAMPLES = 10_000
 
 
 def collect(study: Study, output_dir: str | Path) -> list[dict[str, Any]]:
-    """Every run of the grid: its ``result.json``, else its ``failed.json``, else ``{"status": "missing"}``."""
+    """Every run of the grid: its ``result.json`` if made with the current settings, else its ``failed.json``, else
+    ``{"status": "stale"}`` (a result of other settings) or ``{"status": "missing"}``."""
     rows = []
     for run in study.runs():
         folder = run.directory(output_dir)
         base = {"task": run.task.name, "method": run.method.name, "seed": run.seed}
-        for name in (RESULT_FILE, FAILED_FILE):
-            if (folder / name).is_file():
-                rows.append({**base, **json.loads((folder / name).read_text())})
-                break
+        if is_finished(run, output_dir):
+            rows.append({**base, **json.loads((folder / RESULT_FILE).read_text())})
+        elif (folder / FAILED_FILE).is_file():
+            rows.append({**base, **json.loads((folder / FAILED_FILE).read_text())})
+        elif (folder / RESULT_FILE).is_file():
+            rows.append({**base, "status": "stale", "error": "result.json was made with other settings"})
         else:
             rows.append({**base, "status": "missing"})
     return rows

@@ -178,6 +178,31 @@ def _write_csv(path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str
     atomic_write_text(path, buffer.getvalue())
 
 
+def _comparable(settings: dict[str, Any]) -> Any:
+    """``settings`` as they read back from JSON (tuples become lists)."""
+    return json.loads(json.dumps(settings))
+
+
+def check_settings(run: RunSpec, recorded: dict[str, Any] | None, source: Path) -> None:
+    """``ValueError`` unless ``recorded`` (read from ``source``, a checkpoint or result) are the run's settings."""
+    current = _comparable(run.settings())
+    if recorded != current:
+        changed = sorted(key for key in current if (recorded or {}).get(key) != current[key])
+        raise ValueError(
+            f"{run.key}: {source} was made with other settings (changed: {', '.join(changed)}); restore the study "
+            "file, or delete it to start the run anew"
+        )
+
+
+def is_finished(run: RunSpec, output_dir: str | Path) -> bool:
+    """Whether the run has a ``result.json`` of its current settings."""
+    path = run.directory(output_dir) / RESULT_FILE
+    if not path.is_file():
+        return False
+    result = json.loads(path.read_text())
+    return result.get("status") == "finished" and result.get("run_settings") == _comparable(run.settings())
+
+
 def execute_run(
     run: RunSpec, output_dir: str | Path, callbacks: Sequence[BaseCallback] = (), verbose: int = 1
 ) -> dict[str, Any]:
@@ -193,10 +218,10 @@ def execute_run(
     result_path = folder / RESULT_FILE
     if result_path.is_file():
         result = json.loads(result_path.read_text())
-        if result.get("status") == "finished":
-            if verbose:
-                print(f"[{run.key}] finished before, skipped", flush=True)
-            return result
+        check_settings(run, result.get("run_settings"), result_path)
+        if verbose:
+            print(f"[{run.key}] finished before, skipped", flush=True)
+        return result
     folder.mkdir(parents=True, exist_ok=True)
     study, task, method = run.study, run.task, run.method
     th.set_num_threads(study.resources["torch_threads"])
@@ -210,17 +235,21 @@ def execute_run(
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
     saved = read_checkpoint(checkpoint_folder)
+    if saved is not None:
+        check_settings(run, saved.get("run_settings"), checkpoint_folder)
     if verbose:
         where = "from scratch" if saved is None else f"from its checkpoint at {saved['num_timesteps']} steps"
         print(f"[{run.key}] starting {where}: {len(stages)} stage(s), {task.budget} env steps", flush=True)
-    state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "train_seconds": 0.0}
+    state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "train_seconds": 0.0,
+                             "run_settings": _comparable(run.settings())}  # fmt: skip
     if saved is not None:
         state = {key: saved[key] for key in state}
     model: BaseAlgorithm | None = None
     first = state["stage"] + (1 if state["stage_complete"] else 0)
     if saved is not None and state["stage_complete"] and first == len(stages):
-        last_env = _make_env(run, stages[-1].n_objects, training["n_envs"], run.seed)
-        model, _ = load_checkpoint(algorithm, checkpoint_folder, last_env, device=device)
+        model, _ = load_checkpoint(
+            algorithm, checkpoint_folder, _make_env(run, stages[-1].n_objects, 1, run.seed), device=device
+        )
     for index in range(first, len(stages)):
         stage = stages[index]
         env = _make_env(run, stage.n_objects, training["n_envs"], run.seed + 1000 * index)
@@ -249,6 +278,7 @@ def execute_run(
         if index + 1 < len(stages):  # the next stage starts from it; the last stage's model is model.zip
             atomic_save_model(model, folder / f"stage{index + 1}.zip")
         save_checkpoint(model, checkpoint_folder, state)
+        env.close()
     assert model is not None
     return _finish(run, folder, model, state, eval_env, verbose)
 
@@ -279,6 +309,7 @@ def _finish(
     env_id, env_kwargs = task.env()
     result = {
         "status": "finished",
+        "run_settings": state["run_settings"],
         "study": study.name,
         "task": task.name,
         "method": method.name,

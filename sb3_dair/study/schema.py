@@ -243,6 +243,20 @@ class RunSpec:
     def directory(self, output_dir: str | Path) -> Path:
         return Path(output_dir) / "runs" / self.task.name / self.method.name / f"seed{self.seed}"
 
+    def settings(self) -> dict[str, Any]:
+        """Everything the run's result depends on (JSON-like): stored with its checkpoints and result, so that a
+        run is never resumed or skipped under settings that changed since it started."""
+        task = dataclasses.asdict(self.task)
+        return {
+            "task": {key: task[key] for key in ("config", "n_objects", "budget", "curriculum", "transfer_n_objects")},
+            "algo": self.method.algo,
+            "method": self.method.settings,
+            "training": self.study.training_for(self.method),
+            "input_scale": self.study.input_scale,
+            "evaluation": self.study.evaluation,
+            "seed": self.seed,
+        }
+
 
 # -- validation -----------------------------------------------------------------------------------------------------
 
