@@ -61,7 +61,9 @@ def test_gradient_step_matches_reference(dair_coef, n_regions, share_encoders):
     next_noise = policy.actor.noise(64, "cpu")
 
     ref = reference_losses(model, batch, noise, next_noise)
-    ent_coef, ent_coef_loss, actor_loss, critic_loss, dair_actor, dair_critic = logged
+    ent_coef, ent_coef_loss, actor_loss, critic_loss, dair_actor, dair_critic = (
+        logged[key] for key in ("ent_coef", "ent_coef_loss", "actor_loss", "critic_loss", "dair_actor", "dair_critic")
+    )
     th.testing.assert_close(ent_coef, model.log_ent_coef.detach().exp(), **TOLERANCE)
     th.testing.assert_close(ent_coef_loss, ref["ent_coef_loss"], **TOLERANCE)
     th.testing.assert_close(actor_loss, ref["actor_loss"], **TOLERANCE)

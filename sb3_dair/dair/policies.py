@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numbers
 from typing import Any
 
 import numpy as np
@@ -13,14 +12,11 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
-from torch.nn import functional as F
 
 from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.distributions import LOG_STD_MAX, LOG_STD_MIN, agent_major_noise, squashed_gaussian
+from sb3_dair.common.utils import check_input_scale
 from sb3_dair.dair.networks import EntityAttentionNet
-
-# Same bounds as stable_baselines3.sac.policies
-LOG_STD_MIN, LOG_STD_MAX = -20, 2
-LOG_2, HALF_LOG_2PI = float(np.log(2.0)), float(0.5 * np.log(2 * np.pi))
 
 WRONG_ALGORITHM = (
     "DairPolicy needs per-agent log-probabilities, temperatures and the DAIR term, which stable_baselines3.SAC does "
@@ -47,10 +43,7 @@ class EntityExtractor(BaseFeaturesExtractor):
     def __init__(self, observation_space: spaces.Dict, input_scale: float = 1.0) -> None:
         super().__init__(observation_space, features_dim=1)  # features_dim is unused by the DAIR networks
         self.layout = EntityLayout.from_space(observation_space)
-        valid = isinstance(input_scale, numbers.Real) and not isinstance(input_scale, bool)
-        if not (valid and np.isfinite(input_scale) and input_scale > 0):
-            raise ValueError(f"input_scale must be a finite number > 0, got {input_scale!r}")
-        self.input_scale = float(input_scale)
+        self.input_scale = check_input_scale(input_scale)
 
     def forward(self, observations: dict[str, th.Tensor]) -> tuple[th.Tensor, th.Tensor]:  # type: ignore[override]
         robots, regions = observations["robots"], observations["regions"]
@@ -135,11 +128,9 @@ class DairActor(_DairNet):
         return self.sample(robots, regions, None if deterministic else self.noise(robots.shape[0], robots.device))
 
     def noise(self, batch_size: int, device: th.device | str) -> th.Tensor:
-        """Standard normal noise ``(B, N, a)`` for :meth:`sample`.
-
-        Filled in place into an agent-major layout, exactly as ``randn_like`` filled the actor's strided mean in
-        earlier versions, so that fixed-seed runs give the same random stream."""
-        return th.empty(self.n_agents, batch_size, self.agent_action_dim, device=device).transpose(0, 1).normal_()
+        """Standard normal noise ``(B, N, a)`` for :meth:`sample` (see
+        :func:`~sb3_dair.common.distributions.agent_major_noise`)."""
+        return agent_major_noise(self.n_agents, batch_size, self.agent_action_dim, device)
 
     def sample(
         self, robots: th.Tensor, regions: th.Tensor, noise: th.Tensor | None
@@ -152,18 +143,8 @@ class DairActor(_DairNet):
         """
         out, attention = self.net(robots, regions)
         mean, log_std = out[0].chunk(2, dim=-1)  # (B, N, a) each
-        log_std = th.clamp(log_std, LOG_STD_MIN, LOG_STD_MAX)
-        if noise is None:
-            noise = th.zeros_like(mean)
-            pre_tanh = mean
-        else:
-            pre_tanh = mean + noise * log_std.exp()
-        # Gaussian log-density ((pre_tanh - mean) / std is the noise) minus log|d tanh(u)/du| = 2 (log 2 - u -
-        # softplus(-2u)) (numerically stable form)
-        gaussian = -0.5 * noise.square() - log_std - HALF_LOG_2PI
-        log_det = 2.0 * (LOG_2 - pre_tanh - F.softplus(-2.0 * pre_tanh))
-        log_prob = (gaussian - log_det).sum(-1)
-        return th.tanh(pre_tanh).flatten(1), log_prob, attention[0]
+        actions, log_prob = squashed_gaussian(mean, log_std, noise)
+        return actions.flatten(1), log_prob, attention[0]
 
     def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         # The rollout path: the same actions as forward_dair, without log-probabilities.

@@ -17,9 +17,6 @@ from sb3_dair.dair.policies import DairPolicy
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 
-#: the per-agent values logged under ``train/`` (``ent_coef_loss`` only with learned temperatures)
-LOG_KEYS = ("ent_coef", "ent_coef_loss", "actor_loss", "critic_loss", "dair_actor", "dair_critic")
-
 
 class SAC(sb3.SAC):
     """Soft Actor-Critic for ``N`` cooperating agents with Disentangled Attention Intrinsic Regularization (DAIR).
@@ -113,9 +110,9 @@ class SAC(sb3.SAC):
             optimizers += [self.ent_coef_optimizer]
         self._update_learning_rate(optimizers)
 
-        # Log values stay on the device, one (n_values, N) row per step, copied to the host once per call: a copy per
-        # value and step would synchronise a GPU six times per gradient step.
-        rows = []
+        # Log values stay on the device, one dict of (N,) tensors per step, copied to the host once per call: a copy
+        # per value and step would synchronise a GPU six times per gradient step.
+        rows: list[dict[str, th.Tensor]] = []
         critic_params, target_params = list(self.critic.parameters()), list(self.critic_target.parameters())
         for gradient_step in range(gradient_steps):
             replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
@@ -130,51 +127,56 @@ class SAC(sb3.SAC):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if not rows:
             return
-        keys = list(LOG_KEYS) if self.ent_coef_optimizer is not None else [k for k in LOG_KEYS if k != "ent_coef_loss"]
-        means = th.stack(rows).mean(dim=0).cpu().numpy()  # (n_values, N)
+        keys = list(rows[0])
+        means = th.stack([th.stack([row[key] for row in rows]).mean(dim=0) for key in keys]).cpu().numpy()
         for key, per_agent in zip(keys, means, strict=True):
             total = per_agent.mean() if key == "ent_coef" else per_agent.sum()
             self.logger.record(f"train/{key}", float(total))
             for i, value in enumerate(per_agent):
                 self.logger.record(f"train/{key}_{i}", float(value))
 
-    def _gradient_step(self, replay_data: DictReplayBufferSamples) -> th.Tensor:
+    def _gradient_step(self, replay_data: DictReplayBufferSamples) -> dict[str, th.Tensor]:
         """One update of temperatures, critics and actors on a replay batch (paper eqs. 1-8).
 
-        :return: the detached per-agent log values ``(n_values, N)`` in the order of :data:`LOG_KEYS`
+        The policy's networks take their input as a tuple of tensors (``actor.tokens(obs)``: ``(robots, regions)``
+        for the attention networks, the flattened state for the per-agent MLPs) and return ``attention=None`` when
+        they have none (then there is no DAIR term).
+
+        :return: the detached per-agent values ``(N,)`` logged under ``train/`` (``ent_coef_loss`` with learned
+            temperatures, ``dair_actor``/``dair_critic`` for networks with attention)
         """
         discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
         actor, critic = self.actor, self.critic
-        robots, regions = actor.tokens(replay_data.observations)
-        next_robots, next_regions = actor.tokens(replay_data.next_observations)
+        tokens = actor.tokens(replay_data.observations)
+        next_tokens = actor.tokens(replay_data.next_observations)
         if self.policy.tokens_are_shared:
-            critic_tokens, next_critic_tokens = (robots, regions), (next_robots, next_regions)
+            critic_tokens, next_critic_tokens = tokens, next_tokens
         else:
             critic_tokens = critic.tokens(replay_data.observations)
             next_critic_tokens = self.critic_target.tokens(replay_data.next_observations)
         # The noise of both reparametrised samples, drawn in the order the actor uses them.
-        noise = actor.noise(robots.shape[0], robots.device)
-        next_noise = actor.noise(robots.shape[0], robots.device)
+        batch, device = tokens[0].shape[0], tokens[0].device
+        noise, next_noise = actor.noise(batch, device), actor.noise(batch, device)
 
         # Actor pass: per-agent actions, log-probabilities (B, N) and attention (B, N, E)
-        actions_pi, log_prob, actor_attention = actor.sample(robots, regions, noise)
+        actions_pi, log_prob, actor_attention = actor.sample(*tokens, noise)
 
         # Per-agent temperatures (paper eq. 2)
-        values = []
+        logged: dict[str, th.Tensor] = {}
         if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
             ent_coef = th.exp(self.log_ent_coef.detach())
             ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropies).detach()).mean(0)
             self.ent_coef_optimizer.zero_grad()
             ent_coef_loss.sum().backward()
             self.ent_coef_optimizer.step()
-            values += [ent_coef, ent_coef_loss.detach()]
+            logged.update(ent_coef=ent_coef, ent_coef_loss=ent_coef_loss.detach())
         else:
             ent_coef = self.ent_coef_tensor
-            values += [ent_coef]
+            logged.update(ent_coef=ent_coef)
 
         # Soft Bellman targets per agent with the shared reward (paper eqs. 3-4)
         with th.no_grad():
-            next_actions, next_log_prob, _ = actor.sample(next_robots, next_regions, next_noise)
+            next_actions, next_log_prob, _ = actor.sample(*next_tokens, next_noise)
             next_q = self.critic_target.q_values(*next_critic_tokens, next_actions)[0].min(dim=0).values  # (B, N)
             next_q = next_q - ent_coef * next_log_prob
             target_q = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
@@ -182,8 +184,11 @@ class SAC(sb3.SAC):
         # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
         current_q, critic_attention = critic.q_values(*critic_tokens, replay_data.actions)  # (K, B, N), (K, B, N, E)
         critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
-        dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
-        critic_loss = critic_losses.sum() + self.dair_coef * dair_critic.sum()
+        critic_loss = critic_losses.sum()
+        if critic_attention is not None:
+            dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
+            if self.dair_coef > 0:
+                critic_loss = critic_loss + self.dair_coef * dair_critic.sum()
         critic.optimizer.zero_grad()
         critic_loss.backward()
         critic.optimizer.step()
@@ -192,14 +197,19 @@ class SAC(sb3.SAC):
         with frozen(critic):
             min_q_pi = critic.q_values(*critic_tokens, actions_pi)[0].min(dim=0).values  # (B, N)
         actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
-        dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
-        actor_loss = actor_losses.sum() + self.dair_coef * dair_actor.sum()
+        actor_loss = actor_losses.sum()
+        if actor_attention is not None:
+            dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
+            if self.dair_coef > 0:
+                actor_loss = actor_loss + self.dair_coef * dair_actor.sum()
         actor.optimizer.zero_grad()
         actor_loss.backward()
         actor.optimizer.step()
 
-        values += [actor_losses, critic_losses, dair_actor, dair_critic / critic.n_critics]
-        return th.stack([value.detach() for value in values])
+        logged.update(actor_loss=actor_losses.detach(), critic_loss=critic_losses.detach())
+        if actor_attention is not None and critic_attention is not None:
+            logged.update(dair_actor=dair_actor.detach(), dair_critic=dair_critic.detach() / critic.n_critics)
+        return logged
 
     @classmethod
     def load_transfer(cls, path: str, env: GymEnv | str, device: str = "auto", **kwargs: Any) -> SAC:
