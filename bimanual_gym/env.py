@@ -9,11 +9,12 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from bimanual_gym.checks import check_count, check_real
 from bimanual_gym.contacts import ContactMonitor
 from bimanual_gym.layout import EntityLayout
 from bimanual_gym.rewards import REWARD_TYPES, collisions_from_info, goal_distances, goal_reward
 from bimanual_gym.scenes.base import TableScene
-from bimanual_gym.tasks.base import Task, check_count
+from bimanual_gym.tasks.base import Task
 
 
 class BimanualEnv(gym.Env):
@@ -63,10 +64,12 @@ class BimanualEnv(gym.Env):
     ) -> None:
         if reward_type not in REWARD_TYPES:
             raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
-        if not np.isfinite(collision_penalty) or collision_penalty < 0:
-            raise ValueError(f"collision_penalty must be a finite number >= 0, got {collision_penalty!r}")
-        if not np.isfinite(distance_threshold) or distance_threshold <= 0:
-            raise ValueError(f"distance_threshold must be a finite number > 0, got {distance_threshold!r}")
+        check_real("collision_penalty", collision_penalty, low=0.0)
+        check_real("distance_threshold", distance_threshold, low=0.0, low_open=True, unit="m")
+        check_count("width", width)
+        check_count("height", height)
+        if max_episode_steps is not None:
+            check_count("max_episode_steps", max_episode_steps)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.scene, self.task = scene, task
@@ -77,11 +80,7 @@ class BimanualEnv(gym.Env):
         self.model, self.data = scene.compile()
         task.bind(self.model, self.data)
         self.robots, self.regions = scene.robots, task.regions
-        self.max_episode_steps = (
-            task.default_max_episode_steps
-            if max_episode_steps is None
-            else check_count("max_episode_steps", max_episode_steps)
-        )
+        self.max_episode_steps = task.default_max_episode_steps if max_episode_steps is None else int(max_episode_steps)
         self.contacts = ContactMonitor(self.model, self.robots, self.regions)
         self.layout = EntityLayout(
             n_robots=len(self.robots),
@@ -97,6 +96,7 @@ class BimanualEnv(gym.Env):
         self._renderer = None
         self._render_size = (width, height)
         self._steps = 0
+        self._reset_done = False
 
     # -- gymnasium API -------------------------------------------------------------------------------------------
 
@@ -106,10 +106,13 @@ class BimanualEnv(gym.Env):
         self.task.reset(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
+        self._reset_done = True
         observation = self._observation()
         return observation, self._info(observation)
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
+        if not self._reset_done:  # goals and start poses are only sampled by reset()
+            raise gym.error.ResetNeeded("call reset() before step(): the goals and start poses are set by reset()")
         action = self._check_action(action)
         for robot, start, stop in zip(self.robots, self._slices[:-1], self._slices[1:], strict=True):
             robot.set_action(action[start:stop])

@@ -20,10 +20,11 @@ def stiff_contact(timestep: float) -> dict:
     """Contact parameters for walls and panels that must stop an object pushed by a mocap-driven gripper.
 
     Fetch's mocap weld pushes with practically unbounded force; with MuJoCo's default soft contacts a block then sinks
-    2 cm into a door or wall and squeezes through a closed one. The stiffest stable time constant (two physics steps)
-    and a sharp impedance keep penetration near 1 mm; ``solmix`` makes these values win over the other geom's.
+    2 cm into a door or wall and squeezes through a closed one, and a block pressed onto the table 5 cm into it. The
+    stiffest stable time constant (two physics steps) and a sharp impedance keep penetration near 1 mm; ``solmix``
+    makes these values win over the other geom's. Used for everything fixed (floor, table, walls) and the panels.
     """
-    return {"solref": [2 * timestep, 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
+    return {"solref": [max(2 * timestep, 0.004), 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
 
 
 SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
@@ -77,7 +78,15 @@ class Region(ABC):
 
 
 class FreeBlock(Region):
-    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01)."""
+    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01).
+
+    Its contacts are as hard as the Fetch robot's own geoms (MuJoCo's defaults are twice as soft: a block thrown
+    against an arm sank 2 cm into it); harder still (:func:`stiff_contact`) makes the pinch between two fingers too
+    rigid, and stacked blocks slip out of the scripted grasps.
+    """
+
+    solref = (0.01, 1.0)
+    solimp = (0.99, 0.99, 0.01, 0.5, 2.0)
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], half_size: float = 0.025) -> None:
         super().__init__(name, rgba)
@@ -86,7 +95,8 @@ class FreeBlock(Region):
     def attach(self, spec: mujoco.MjSpec) -> None:
         body = spec.worldbody.add_body(name=self.name, pos=[0, 0, self.half_size])
         body.add_freejoint(name=self.name).damping = 0.01
-        body.add_geom(name=self.name, type=BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba), condim=3)
+        body.add_geom(name=self.name, type=BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba), condim=3,
+                      solref=self.solref, solimp=self.solimp)  # fmt: skip
         body.add_site(name=self.name)
 
     def contact_geom_names(self) -> list[str]:
@@ -195,7 +205,7 @@ class SpringSlider(Region):
             friction=[self.panel_friction, 0.005, 0.0001], **stiff_contact(spec.option.timestep),
         )  # fmt: skip
         body.add_geom(name=self.name, type=BOX, pos=self.knob_offset, size=self.knob_half_size, mass=0.05,
-                      rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0])  # fmt: skip
+                      rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0], **stiff_contact(spec.option.timestep))  # fmt: skip
         body.add_site(name=self.name, pos=self.knob_offset)
 
     def contact_geom_names(self) -> list[str]:

@@ -8,6 +8,8 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from bimanual_gym.checks import check_real
+from bimanual_gym.collision import boxes_as_meshes
 from bimanual_gym.regions import Region
 from bimanual_gym.robots.base import Robot
 
@@ -27,6 +29,16 @@ PALETTE = (
 GOAL_ALPHA = 0.35
 
 
+def check_table_size(table_size: object) -> np.ndarray:
+    """``(length, depth)`` of the table: two finite numbers > 0, m."""
+    try:
+        length, depth = table_size  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise TypeError(f"table_size must be (length, depth) in m, got {table_size!r}") from None
+    return np.array([check_real(name, value, low=0.0, low_open=True, unit="m")
+                     for name, value in (("table_size[0]", length), ("table_size[1]", depth))])  # fmt: skip
+
+
 def palette_rgba(index: int, alpha: float = 1.0) -> tuple[float, float, float, float]:
     return (*PALETTE[index % len(PALETTE)], alpha)
 
@@ -42,10 +54,11 @@ class TableScene(ABC):
     Subclasses choose the robots, the object type and the physics step.
 
     :param table_size: table length (x) and depth (y), m
-    :param gripper_init_size: side of each robot's gripper start square, m
-    :param gripper_init_offset: distance from the table centre to the centre of that square along y, m
-    :param gripper_init_height: gripper start height above the table top, m
-    :param object_radius: radius of the circle in which objects and goals are sampled, m
+    :param gripper_init_size: side of each robot's gripper start square, m (at most the table length)
+    :param gripper_init_offset: distance from the table centre to the centre of that square along y, m (the centre
+        lies on the table: at most half the table depth)
+    :param gripper_init_height: gripper start height above the table top, m (at most ``max_gripper_init_height``)
+    :param object_radius: radius of the circle in which objects and goals are sampled, m (objects stay on the table)
     """
 
     timestep: float
@@ -54,6 +67,8 @@ class TableScene(ABC):
     goal_dim: int
     #: centre-to-centre distance below which two sampled objects (or goals) would overlap
     min_object_separation: float
+    #: highest gripper start above the table that the robots reach
+    max_gripper_init_height: float = 0.3
 
     def __init__(
         self,
@@ -63,14 +78,14 @@ class TableScene(ABC):
         gripper_init_height: float = 0.12,
         object_radius: float = 0.2,
     ) -> None:
-        for name, value in (
-            ("gripper_init_size", gripper_init_size),
-            ("gripper_init_height", gripper_init_height),
-            ("object_radius", object_radius),
-        ):
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        self.table_size = np.asarray(table_size, dtype=float)
+        self.table_size = check_table_size(table_size)
+        half_length, half_depth = self.table_size / 2
+        # On the table: each start square's centre, its width along the table, and the whole object circle.
+        check_real("gripper_init_size", gripper_init_size, low=0.0, high=float(self.table_size[0]), unit="m")
+        check_real("gripper_init_offset", gripper_init_offset, low=0.0, high=float(half_depth), unit="m")
+        check_real("gripper_init_height", gripper_init_height, low=0.0, high=self.max_gripper_init_height, unit="m")
+        object_limit = float(min(half_length, half_depth) - self.min_object_separation / 2)
+        check_real("object_radius", object_radius, low=0.0, high=round(object_limit, 4), unit="m")
         self.gripper_init_size = gripper_init_size
         self.gripper_init_offset = gripper_init_offset
         self.gripper_init_height = gripper_init_height
@@ -88,6 +103,17 @@ class TableScene(ABC):
         self._add_table()
         for robot in self.robots:
             robot.attach(self.spec)
+
+    #: fraction of the ideal packing ``((R + d / 2) / (d / 2))^2`` that the rejection sampler of
+    #: :meth:`sample_positions` fills every time (measured: 100% success over 40 seeds up to 0.42, none beyond 0.55)
+    reliable_packing = 0.4
+
+    @property
+    def max_objects(self) -> int:
+        """How many objects (and goals) :meth:`sample_positions` reliably places ``min_object_separation`` apart in
+        the object circle (14 with the default 20 cm circle and 5 cm blocks)."""
+        ratio = (self.object_radius + self.min_object_separation / 2) / (self.min_object_separation / 2)
+        return max(1, int(self.reliable_packing * ratio**2))
 
     @property
     def control_dt(self) -> float:
@@ -124,6 +150,7 @@ class TableScene(ABC):
 
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Compile the scene, bind robots and regions, and record the robots' home configuration."""
+        boxes_as_meshes(self.spec)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         for robot in self.robots:
@@ -165,7 +192,11 @@ class TableScene(ABC):
                 if accept is None or accept(target):
                     break
             else:
-                raise ValueError("no acceptable gripper start position in the start square")
+                raise ValueError(
+                    f"no start position in robot {index}'s gripper start square (gripper_init_offset="
+                    f"{self.gripper_init_offset}, gripper_init_size={self.gripper_init_size}) is clear of the task's "
+                    "fixed obstacles (e.g. a door knob): move or enlarge the square"
+                )
             robot.place(target)
         mujoco.mj_step(self.model, self.data, nstep=self.reset_settle_steps)
         self.data.qvel[:] = 0.0
@@ -178,10 +209,14 @@ class TableScene(ABC):
         avoid: np.ndarray | None = None,
         accept: Callable[[np.ndarray], bool] | None = None,
         max_tries: int = 10_000,
+        clear_of_robots: bool = False,
     ) -> np.ndarray:
         """``n`` points ``(n, 2)`` uniform in the object circle, pairwise and from ``avoid`` at least
-        ``min_object_separation`` apart, each satisfying ``accept`` (rejection sampling)."""
+        ``min_object_separation`` apart, each satisfying ``accept`` (rejection sampling). With ``clear_of_robots``
+        (object starts) they also keep that distance from the robots that move in the object plane."""
         placed = [] if avoid is None else [p[:2] for p in np.atleast_2d(avoid)]
+        if clear_of_robots:
+            placed += [p[:2] for p in self.robots_in_object_plane()]
         points = []
         for _ in range(max_tries):
             if len(points) == n:
@@ -200,6 +235,10 @@ class TableScene(ABC):
                 f"{self.object_radius} m: lower n_objects or raise object_radius"
             )
         return np.array(points)
+
+    def robots_in_object_plane(self) -> list[np.ndarray]:
+        """End-effector positions of the robots that move among the objects (none: Fetch grippers start above)."""
+        return []
 
     @abstractmethod
     def on_table(self, xy: np.ndarray) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from bimanual_gym.regions import FreeBlock, Region
+from bimanual_gym.regions import FreeBlock, Region, stiff_contact
 from bimanual_gym.robots.base import Robot
 from bimanual_gym.robots.fetch import FetchArm
 from bimanual_gym.scenes.base import TableScene
@@ -14,7 +14,13 @@ BOX = mujoco.mjtGeom.mjGEOM_BOX
 
 
 class FetchTableScene(TableScene):
-    """Fetch robots on both long sides of a 0.4 m high table, physics as gymnasium-robotics' Fetch (2 ms, 20 substeps).
+    """Fetch robots on both long sides of a 0.4 m high table, with gymnasium-robotics' Fetch control period (40 ms).
+
+    Physics steps are 1 ms (40 substeps), half of Fetch's 2 ms: the mocap weld swings a gripper through a block at
+    up to a few m/s, and at 2 ms a struck block spun fast enough for its corners to sink 2 cm into the table for a
+    substep; at 1 ms, with the hard table, floor and block contacts, no contact overlaps more than ~8 mm over 2,000
+    random steps of any task (``benchmarks/penetration.py``). The weld keeps Fetch's softness, so the gripper follows
+    the mocap as in Fetch.
 
     Each base stands ``base_distance`` m behind the table edge, the distance of Fetch's base from its table in
     gymnasium-robotics, so that both robots reach the whole object circle.
@@ -23,8 +29,11 @@ class FetchTableScene(TableScene):
     :param kwargs: geometry of the table and of the reset sampling, see :class:`TableScene`
     """
 
-    timestep = 0.002
-    n_substeps = 20
+    timestep = 0.001
+    n_substeps = 40
+    # The settling phases of the base scene, counted in 1 ms steps: 2 s to reach the home pose, 0.4 s per reset.
+    home_settle_steps = 2000
+    reset_settle_steps = 400
     table_top = 0.4
     goal_dim = 3
     block_half_size = 0.025
@@ -45,10 +54,16 @@ class FetchTableScene(TableScene):
 
     def _add_table(self) -> None:
         world = self.spec.worldbody
-        world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.5, 2.5, 1], rgba=[0.2, 0.2, 0.2, 1])
+        world.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.5, 2.5, 1], rgba=[0.2, 0.2, 0.2, 1],
+            **stiff_contact(self.timestep),
+        )  # fmt: skip
         half = self.table_top / 2
         table = world.add_body(name="table", pos=[0, 0, half])
-        table.add_geom(name="table", type=BOX, size=[*(self.table_size / 2), half], rgba=[0.93, 0.93, 0.93, 1])
+        table.add_geom(
+            name="table", type=BOX, size=[*(self.table_size / 2), half], rgba=[0.93, 0.93, 0.93, 1],
+            **stiff_contact(self.timestep),
+        )  # fmt: skip
 
     def make_object(self, name: str, rgba: tuple[float, float, float, float]) -> Region:
         return FreeBlock(name, rgba, half_size=self.block_half_size)

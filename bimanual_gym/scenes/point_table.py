@@ -22,8 +22,9 @@ class PointTableScene(TableScene):
     contact with the bodies (they move on slide joints), which keeps each step to a handful of analytic sphere
     contacts. 5 ms physics step, 8 substeps: the same 40 ms control period as the Fetch scene.
 
-    :param kwargs: table and reset-sampling geometry, see :class:`TableScene`; the start squares default to 30 cm
-        centred 17.5 cm from the centre line and must lie inside the walls
+    :param kwargs: table and reset-sampling geometry, see :class:`TableScene` (but no ``gripper_init_height``: the
+        points move in the plane); the start squares default to 30 cm centred 17.5 cm from the centre line and must
+        lie inside the walls
     """
 
     timestep = 0.005
@@ -40,6 +41,8 @@ class PointTableScene(TableScene):
     camera_config: dict = {"lookat": np.array([0.0, 0.0, 0.0]), "distance": 1.6, "azimuth": 0.0, "elevation": -70.0}
 
     def __init__(self, **kwargs: Any) -> None:
+        if "gripper_init_height" in kwargs:  # refused rather than ignored
+            raise TypeError("gripper_init_height does not apply to the mass-point scene: the points move in the plane")
         # Smaller start squares than the Fetch scene's 40 cm: a point cannot start in the air beyond the table edge,
         # and a start inside a wall would push it out of the walled plane. 30 cm squares centred 17.5 cm from the
         # centre line reach from 2.5 cm off the centre line to the walls' inner faces minus the point radius.
@@ -85,6 +88,10 @@ class PointTableScene(TableScene):
 
     def _goal_marker_size(self) -> tuple[int, list[float]]:
         return mujoco.mjtGeom.mjGEOM_CYLINDER, [self.disc_radius, 0.002, 0]
+
+    def robots_in_object_plane(self) -> list[np.ndarray]:
+        # An object sampled over a point would start 3 cm deep in it and be shot away on the first step.
+        return [robot.state()[:2] for robot in self.robots]  # qpos: xpos is stale until the reset's mj_forward
 
     def on_table(self, xy: np.ndarray) -> np.ndarray:
         return xy

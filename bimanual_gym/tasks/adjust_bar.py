@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from bimanual_gym.checks import check_real
 from bimanual_gym.regions import BOX, Region
 from bimanual_gym.scenes.fetch_table import FetchTableScene
 from bimanual_gym.tasks.base import Task
@@ -34,7 +35,7 @@ class AdjustBar(Task):
 
     :param scene: a :class:`FetchTableScene` (built with ``gripper_lock="closed"``)
     :param mass: bar mass, kg: heavy enough that friction from one gripper cannot carry it
-    :param length: bar length, m
+    :param length: bar length, m: more than its two 6 cm end caps, at most the table length
     """
 
     default_max_episode_steps = 100
@@ -50,10 +51,11 @@ class AdjustBar(Task):
 
     def __init__(self, scene: FetchTableScene, mass: float = 8.0, length: float = 0.4) -> None:
         super().__init__(scene)
-        for name, value, low in (("mass", mass, 0.0), ("length", length, 4 * self.cap_half_length)):
-            if not np.isfinite(value) or value <= low:
-                raise ValueError(f"{name} must be a finite number > {low}, got {value!r}")
-        self.mass, self.length = float(mass), float(length)
+        self.mass = check_real("mass", mass, low=0.0, low_open=True, unit="kg")
+        # Longer than its two end caps, and lying on the table along x (its ends must stay over the table top).
+        table_length = float(scene.table_size[0])
+        self.length = check_real("length", length, low=4 * self.cap_half_length, high=table_length, low_open=True,
+                                 unit=f"m (the table is {table_length:g} m long)")  # fmt: skip
 
     #: MuJoCo's friction-to-normal impedance ratio for this scene: with the default 1 a pinched bar creeps down the
     #: soft friction constraints whatever the pinch force; 10 holds it (MuJoCo's advice for grasping)

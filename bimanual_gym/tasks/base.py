@@ -7,14 +7,20 @@ from abc import ABC, abstractmethod
 import mujoco
 import numpy as np
 
+from bimanual_gym.checks import check_count
 from bimanual_gym.regions import Region
 from bimanual_gym.scenes.base import TableScene, palette_rgba
 
 
-def check_count(name: str, value: object, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+def check_object_room(scene: TableScene, n_points: int, what: str = "n_objects") -> None:
+    """Refuse more objects than the scene's object circle holds (before the scene is built: MuJoCo would otherwise
+    spend minutes or run out of memory on the overlapping bodies, and reset could never place them)."""
+    if n_points > scene.max_objects:
+        raise ValueError(
+            f"{what} must be at most {scene.max_objects} with object_radius={scene.object_radius} m: more objects do "
+            f"not fit {scene.min_object_separation} m apart in the object circle; raise scene_kwargs['object_radius'] "
+            "for more"
+        )
 
 
 class Task(ABC):
@@ -82,6 +88,7 @@ class ObjectsTask(Task):
     def __init__(self, scene: TableScene, n_objects: int = 1, steps_per_object: int = 50) -> None:
         super().__init__(scene)
         self.n_objects = check_count("n_objects", n_objects)
+        check_object_room(scene, self.n_objects)
         self.steps_per_object = check_count("steps_per_object", steps_per_object)
 
     @property

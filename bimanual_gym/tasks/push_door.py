@@ -68,6 +68,6 @@ class PushDoor(SliderTask):
     def sample_object(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         side = rng.choice([-1.0, 1.0])
         clearance = self.clearance()
-        start = self.scene.sample_positions(rng, 1, accept=lambda p: side * p[0] > clearance)
+        start = self.scene.sample_positions(rng, 1, accept=lambda p: side * p[0] > clearance, clear_of_robots=True)
         goal = self.scene.sample_positions(rng, 1, accept=lambda p: -side * p[0] > clearance)
         return self.scene.on_table(start)[0], self.scene.on_table(goal)[0]

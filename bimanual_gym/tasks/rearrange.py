@@ -16,7 +16,7 @@ class Rearrange(ObjectsTask):
     max_tries = 1000
 
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        starts = self.scene.sample_positions(rng, self.n_objects)
+        starts = self.scene.sample_positions(rng, self.n_objects, clear_of_robots=True)
         for _ in range(self.max_tries):
             goals = self.scene.sample_positions(rng, self.n_objects)
             if np.all(np.linalg.norm(goals - starts, axis=1) >= self.scene.min_object_separation):

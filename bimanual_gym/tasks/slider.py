@@ -6,6 +6,7 @@ from abc import abstractmethod
 
 import numpy as np
 
+from bimanual_gym.checks import check_real
 from bimanual_gym.regions import Region, SpringSlider
 from bimanual_gym.scenes.base import TableScene, palette_rgba
 from bimanual_gym.tasks.base import Task
@@ -25,10 +26,8 @@ class SliderTask(Task):
 
     def __init__(self, scene: TableScene, stiffness: float = 200.0, damping: float = 10.0) -> None:
         super().__init__(scene)
-        for name, value in (("stiffness", stiffness), ("damping", damping)):
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        self.stiffness, self.damping = float(stiffness), float(damping)
+        self.stiffness = check_real("stiffness", stiffness, low=0.0, low_open=True, unit="N/m")
+        self.damping = check_real("damping", damping, low=0.0, low_open=True, unit="N s/m")
 
     @abstractmethod
     def make_panel(self) -> SpringSlider:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from bimanual_gym.checks import check_count, check_real
 from bimanual_gym.scenes.fetch_table import FetchTableScene
-from bimanual_gym.tasks.base import ObjectsTask, check_count
+from bimanual_gym.tasks.base import ObjectsTask, check_object_room
 
 
 class StackTower(ObjectsTask):
@@ -32,10 +33,16 @@ class StackTower(ObjectsTask):
         self.n_towers = check_count("n_towers", n_towers)
         if self.n_towers > self.n_objects:
             raise ValueError(f"n_towers must be <= n_objects ({self.n_objects}), got {n_towers}")
-        low, high = goal_height_range
-        if not (np.isfinite(low) and np.isfinite(high) and 0 <= low <= high):
+        check_object_room(scene, self.n_objects + self.n_towers, "n_objects + n_towers (blocks and tower bases)")
+        try:
+            low, high = goal_height_range
+        except (TypeError, ValueError):
+            raise TypeError(f"goal_height_range must be (low, high) in m, got {goal_height_range!r}") from None
+        low = check_real("goal_height_range[0]", low, low=0.0, unit="m")
+        high = check_real("goal_height_range[1]", high, low=0.0, unit="m")
+        if low > high:
             raise ValueError(f"goal_height_range must be (low, high) with 0 <= low <= high, got {goal_height_range}")
-        self.goal_height_range = (float(low), float(high))
+        self.goal_height_range = (low, high)
 
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         bases = self.scene.sample_positions(rng, self.n_towers)

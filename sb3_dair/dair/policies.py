@@ -17,6 +17,7 @@ from torch.nn import functional as F
 
 from bimanual_gym.layout import EntityLayout
 from sb3_dair.dair.networks import EntityAttentionNet
+from sb3_dair.validation import check_network_widths
 
 # Same bounds as stable_baselines3.sac.policies
 LOG_STD_MIN, LOG_STD_MAX = -20, 2
@@ -267,6 +268,7 @@ class DairPolicy(SACPolicy):
     ) -> None:
         if use_sde:
             raise ValueError("DairPolicy does not support gSDE (use_sde=True)")
+        check_network_widths(embed_dim=embed_dim, attention_dim=attention_dim, head_dim=head_dim)
         if optimizer_kwargs is None:
             optimizer_kwargs = {}
         # Skip SACPolicy.__init__ (MLP net_arch); SACPolicy._build then calls our make_actor / make_critic.

@@ -16,6 +16,7 @@ from torch import nn
 
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
+from sb3_dair.validation import check_policy_class, check_sac_arguments
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 
@@ -75,6 +76,9 @@ class SAC(sb3.SAC):
     ) -> None:
         if kwargs.get("use_sde"):
             raise ValueError("sb3_dair.SAC does not support gSDE (use_sde=True)")
+        check_policy_class("sb3_dair.SAC", policy, DairPolicy)
+        check_sac_arguments(dair_coef, ent_coef, target_entropy, learning_rate=learning_rate, buffer_size=buffer_size,
+                            batch_size=batch_size, gamma=gamma, **kwargs)  # fmt: skip
         self.dair_coef = float(dair_coef)
         super().__init__(
             policy,

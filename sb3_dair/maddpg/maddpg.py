@@ -14,6 +14,7 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.td3.td3 import TD3
 
 from sb3_dair.maddpg.policies import MADDPGPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic, MultiInputPolicy
+from sb3_dair.validation import check_agent_count, check_maddpg_arguments, check_policy_class
 
 SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
 
@@ -93,6 +94,9 @@ class MADDPG(TD3):
         _init_setup_model: bool = True,
         **kwargs: Any,
     ):
+        check_policy_class("MADDPG", policy, MADDPGPolicy)
+        check_maddpg_arguments(n_agents, exploration_noise_std, policy_delay, target_policy_noise, target_noise_clip,
+                               learning_rate=learning_rate, **kwargs)  # fmt: skip
         if other_actions not in ("buffer", "current"):
             raise ValueError(f"other_actions must be 'buffer' or 'current', got {other_actions!r}")
         policy_kwargs = {} if policy_kwargs is None else dict(policy_kwargs)
@@ -110,6 +114,7 @@ class MADDPG(TD3):
             _init_setup_model=False,
             **kwargs,
         )
+        check_agent_count(n_agents, self.observation_space)
         self.n_agents = n_agents
         self.other_actions = other_actions
         self.exploration_noise_std = exploration_noise_std
