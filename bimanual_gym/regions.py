@@ -21,9 +21,10 @@ def stiff_contact(timestep: float) -> dict:
 
     Fetch's mocap weld pushes with practically unbounded force; with MuJoCo's default soft contacts a block then sinks
     2 cm into a door or wall and squeezes through a closed one, and a block pressed onto the table 5 cm into it. The
-    stiffest stable time constant (two physics steps) and a sharp impedance keep penetration near 1 mm; ``solmix``
+    stiff time constant (two physics steps, 4 ms at least) and a sharp impedance keep penetration near 1 mm; ``solmix``
     makes these values win over the other geom's. Used for everything fixed (floor, table, walls) and the panels.
     """
+    # 4 ms at least: at 2 ms (two 1 ms steps) a block wedged between a finger and the table chattered
     return {"solref": [max(2 * timestep, 0.004), 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
 
 
@@ -80,13 +81,11 @@ class Region(ABC):
 class FreeBlock(Region):
     """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01).
 
-    Its contacts are as hard as the Fetch robot's own geoms (MuJoCo's defaults are twice as soft: a block thrown
-    against an arm sank 2 cm into it); harder still (:func:`stiff_contact`) makes the pinch between two fingers too
-    rigid, and stacked blocks slip out of the scripted grasps.
+    Its own contacts keep MuJoCo's default softness, which the scripted grasps and stacks are tuned on: harder ones
+    (the Fetch geoms' or :func:`stiff_contact`) pinch so rigidly that a block chatters between two fingers and the
+    stacking success drops from 0.9 to 0.6. The table and floor are hard (their ``solmix`` wins), so a block pressed or
+    dropped onto them does not sink in.
     """
-
-    solref = (0.01, 1.0)
-    solimp = (0.99, 0.99, 0.01, 0.5, 2.0)
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], half_size: float = 0.025) -> None:
         super().__init__(name, rgba)
@@ -95,8 +94,7 @@ class FreeBlock(Region):
     def attach(self, spec: mujoco.MjSpec) -> None:
         body = spec.worldbody.add_body(name=self.name, pos=[0, 0, self.half_size])
         body.add_freejoint(name=self.name).damping = 0.01
-        body.add_geom(name=self.name, type=BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba), condim=3,
-                      solref=self.solref, solimp=self.solimp)  # fmt: skip
+        body.add_geom(name=self.name, type=BOX, size=[self.half_size] * 3, mass=2.0, rgba=list(self.rgba), condim=3)
         body.add_site(name=self.name)
 
     def contact_geom_names(self) -> list[str]:

@@ -91,7 +91,7 @@ def test_bar_goals_are_one_bar_length_apart():
         ("BimanualOpenBoxPlace-v0", dict(damping=float("nan")), "damping must be a finite number > 0"),
         ("BimanualPointPushDoor-v0", dict(stiffness=-5.0), "stiffness"),
         ("BimanualAdjustBar-v0", dict(mass=0.0), "mass must be a finite number > 0"),
-        ("BimanualAdjustBar-v0", dict(length=0.05), "length must be a finite number > 0.12"),
+        ("BimanualAdjustBar-v0", dict(length=0.05), r"length must be a finite number in \(0.12, 1\]"),
         ("BimanualAdjustBar-v0", dict(reward_type="shaped"), "reward_type must be one of"),
     ],
 )

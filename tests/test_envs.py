@@ -142,7 +142,7 @@ def test_her_replay_buffer_with_collision_penalty():
     [
         (dict(reward_type="shaped"), "reward_type must be one of"),
         (dict(n_objects=0), "n_objects must be an integer >= 1"),
-        (dict(n_objects=2.5), "n_objects must be an integer"),
+        (dict(n_objects=19), "n_objects must be at most 18"),
         (dict(collision_penalty=-1.0), "collision_penalty"),
         (dict(distance_threshold=0.0), "distance_threshold"),
         (dict(max_episode_steps=0), "max_episode_steps"),
@@ -151,11 +151,24 @@ def test_her_replay_buffer_with_collision_penalty():
         (dict(scene_kwargs=dict(object_radius=-0.1)), "object_radius"),
         (dict(scene_kwargs=dict(gripper_init_offset=0.2)), "gripper start squares .* inside the walls"),
         (dict(scene_kwargs=dict(gripper_init_offset=0.1, gripper_init_size=0.3)), "gripper start squares"),
-        (dict(scene_kwargs=dict(gripper_init_size=1.2, gripper_init_offset=0.7)), "gripper start squares"),
+        (dict(scene_kwargs=dict(gripper_init_size=1.2, gripper_init_offset=0.3)), r"gripper_init_size .* in \[0, 1\]"),
     ],
 )
 def test_bad_arguments_raise_clear_errors(kwargs, match):
     with pytest.raises(ValueError, match=match):
+        gym.make("BimanualPointRearrange-v0", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(n_objects=2.5), "n_objects must be an integer"),
+        (dict(collision_penalty="0.1"), r"collision_penalty must be a finite number >= 0, got '0.1' \(str\)"),
+        (dict(scene_kwargs=dict(object_radius=True)), "object_radius"),
+    ],
+)
+def test_values_of_the_wrong_type_raise_type_errors(kwargs, match):
+    with pytest.raises(TypeError, match=match):
         gym.make("BimanualPointRearrange-v0", **kwargs)
 
 

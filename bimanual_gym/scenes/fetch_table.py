@@ -18,9 +18,9 @@ class FetchTableScene(TableScene):
 
     Physics steps are 1 ms (40 substeps), half of Fetch's 2 ms: the mocap weld swings a gripper through a block at
     up to a few m/s, and at 2 ms a struck block spun fast enough for its corners to sink 2 cm into the table for a
-    substep; at 1 ms, with the hard table, floor and block contacts, no contact overlaps more than ~8 mm over 2,000
-    random steps of any task (``benchmarks/penetration.py``). The weld keeps Fetch's softness, so the gripper follows
-    the mocap as in Fetch.
+    substep. The weld keeps Fetch's softness, so the gripper follows the mocap as in Fetch. Table and floor have hard
+    contacts (:func:`~bimanual_gym.regions.stiff_contact`); box geoms collide as meshes
+    (:func:`~bimanual_gym.collision.boxes_as_meshes`). Penetration over random steps: ``benchmarks/penetration.py``.
 
     Each base stands ``base_distance`` m behind the table edge, the distance of Fetch's base from its table in
     gymnasium-robotics, so that both robots reach the whole object circle.
