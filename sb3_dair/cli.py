@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from bimanual_gym.metrics import CRITERIA, DEFAULT_CONFLICT_DISTANCE, aggregate, summarize
+from sb3_dair.validation import non_negative_int, positive_float, positive_int
 
 #: table columns: (summary key, header, scale) -- rates are shown in percent as in the paper's tables
 TABLE_COLUMNS = (
@@ -230,20 +231,20 @@ def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> N
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m sb3_dair", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     commands = parser.add_subparsers(dest="command", required=True)
 
     evaluate = commands.add_parser("evaluate", help="score models with the paper's criteria")
     _add_model_args(evaluate, several=True)
-    evaluate.add_argument("--episodes", type=int, default=50)
-    evaluate.add_argument("--conflict-distance", type=float, default=DEFAULT_CONFLICT_DISTANCE, metavar="M")
+    evaluate.add_argument("--episodes", type=positive_int, default=50)
+    evaluate.add_argument("--conflict-distance", type=positive_float, default=DEFAULT_CONFLICT_DISTANCE, metavar="M")
     evaluate.add_argument("--output", type=Path, help="results file, .json or .csv")
     evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
     evaluate.set_defaults(func=cmd_evaluate)
 
     heatmap = commands.add_parser("heatmap", help="attention heatmap of a DAIR model (paper Figure 6)")
     _add_model_args(heatmap)
-    heatmap.add_argument("--step", type=int, help="step to show (0-based); default: the whole episode")
+    heatmap.add_argument("--step", type=non_negative_int, help="step to show (0-based); default: the whole episode")
     heatmap.add_argument("--output", type=Path, required=True, help="PNG file")
     heatmap.set_defaults(func=cmd_heatmap)
 
@@ -251,16 +252,16 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_args(video)
     video.add_argument("--output", type=Path, required=True, help=".mp4 or .gif file")
     video.add_argument("--attention", action="store_true", help="draw the attention bars (DAIR models)")
-    video.add_argument("--width", type=int, default=320)
-    video.add_argument("--height", type=int, default=240)
-    video.add_argument("--fps", type=int, default=25)
+    video.add_argument("--width", type=positive_int, default=320)
+    video.add_argument("--height", type=positive_int, default=240)
+    video.add_argument("--fps", type=positive_int, default=25)
     video.set_defaults(func=cmd_video)
 
     curves = commands.add_parser("curves", help="learning curves of several runs, one line per method")
     curves.add_argument("runs", nargs="+", metavar="[METHOD=]PATH", help="progress.csv, monitor csv or run directory")
     curves.add_argument("--metrics", nargs="+", default=["success_rate", "domination_rate", "conflict_rate"])
     curves.add_argument("--source", default="auto", choices=["auto", "eval", "rollout"])
-    curves.add_argument("--window", type=int, default=100, help="episodes per success rate of monitor logs")
+    curves.add_argument("--window", type=positive_int, default=100, help="episodes per success rate of monitor logs")
     curves.add_argument("--title")
     curves.add_argument("--output", type=Path, required=True, help="PNG file")
     curves.set_defaults(func=cmd_curves)
