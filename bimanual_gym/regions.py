@@ -20,10 +20,12 @@ def stiff_contact(timestep: float) -> dict:
     """Contact parameters for walls and panels that must stop an object pushed by a mocap-driven gripper.
 
     Fetch's mocap weld pushes with practically unbounded force; with MuJoCo's default soft contacts a block then sinks
-    2 cm into a door or wall and squeezes through a closed one. The stiffest stable time constant (two physics steps)
-    and a sharp impedance keep penetration near 1 mm; ``solmix`` makes these values win over the other geom's.
+    2 cm into a door or wall and squeezes through a closed one, and a block pressed onto the table 5 cm into it. The
+    stiff time constant (two physics steps, 4 ms at least) and a sharp impedance keep penetration near 1 mm; ``solmix``
+    makes these values win over the other geom's. Used for everything fixed (floor, table, walls) and the panels.
     """
-    return {"solref": [2 * timestep, 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
+    # 4 ms at least: at 2 ms (two 1 ms steps) a block wedged between a finger and the table chattered
+    return {"solref": [max(2 * timestep, 0.004), 1.0], "solimp": [0.99, 0.999, 0.001, 0.5, 2.0], "solmix": 1000.0}
 
 
 SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
@@ -77,7 +79,13 @@ class Region(ABC):
 
 
 class FreeBlock(Region):
-    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01)."""
+    """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01).
+
+    Its own contacts keep MuJoCo's default softness, which the scripted grasps and stacks are tuned on: harder ones
+    (the Fetch geoms' or :func:`stiff_contact`) pinch so rigidly that a block chatters between two fingers and the
+    stacking success drops from 0.9 to 0.6. The table and floor are hard (their ``solmix`` wins), so a block pressed or
+    dropped onto them does not sink in.
+    """
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], half_size: float = 0.025) -> None:
         super().__init__(name, rgba)
@@ -195,7 +203,7 @@ class SpringSlider(Region):
             friction=[self.panel_friction, 0.005, 0.0001], **stiff_contact(spec.option.timestep),
         )  # fmt: skip
         body.add_geom(name=self.name, type=BOX, pos=self.knob_offset, size=self.knob_half_size, mass=0.05,
-                      rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0])  # fmt: skip
+                      rgba=[*(0.6 * np.array(self.rgba[:3])), 1.0], **stiff_contact(spec.option.timestep))  # fmt: skip
         body.add_site(name=self.name, pos=self.knob_offset)
 
     def contact_geom_names(self) -> list[str]:

@@ -17,6 +17,7 @@ from bimanual_gym.layout import EntityLayout
 from sb3_dair.common.distributions import LOG_STD_MAX, LOG_STD_MIN, agent_major_noise, squashed_gaussian
 from sb3_dair.common.utils import check_input_scale
 from sb3_dair.dair.networks import EntityAttentionNet
+from sb3_dair.validation import check_network_widths
 
 WRONG_ALGORITHM = (
     "DairPolicy needs per-agent log-probabilities, temperatures and the DAIR term, which stable_baselines3.SAC does "
@@ -290,6 +291,7 @@ class DairPolicy(SACPolicy):
     ) -> None:
         if use_sde:
             raise ValueError("DairPolicy does not support gSDE (use_sde=True)")
+        check_network_widths(embed_dim=embed_dim, attention_dim=attention_dim, head_dim=head_dim)
         optimizer_kwargs = dict(optimizer_kwargs or {})
         if optimizer_class in (th.optim.Adam, th.optim.AdamW) and not {"fused", "foreach"} & optimizer_kwargs.keys():
             # One kernel over all parameters instead of a loop of small ops per tensor (the same update).
