@@ -79,7 +79,7 @@ ENV_RANGES = {  # BimanualEnv arguments, every task: name -> bad-value strategy
 SCENE_RANGES = {  # scene_kwargs, every task (default 1 x 0.7 m table)
     "gripper_init_size": outside(0.0, 1.0),
     "gripper_init_offset": outside(0.0, 0.35),
-    "object_radius": outside(0.0, 0.31),
+    "object_radius": outside(0.0, 0.315),  # the widest limit of the two scenes (point: 0.35 - 0.035 m)
 }
 TASK_RANGES = {  # per-task constructor arguments
     **{env_id: {"n_objects": not_counts(1, 14), "steps_per_object": not_counts()} for env_id in OBJECT_COUNT_IDS},
@@ -174,7 +174,7 @@ def test_good_fetch_scene_values_construct_and_step(env_id, size, offset, height
 
 
 @ONE_GOOD
-@given(n_objects=st.integers(1, 18), size=st.floats(0.0, 0.3), radius=st.floats(0.1, 0.3))
+@given(n_objects=st.integers(1, 5), size=st.floats(0.0, 0.3), radius=st.floats(0.1, 0.3))  # 5 discs fit at 0.1 m
 def test_good_point_values_construct_and_step(n_objects, size, radius):
     env = make_and_step("BimanualPointRearrange-v0", n_objects=n_objects,
                         scene_kwargs=dict(gripper_init_size=size, object_radius=radius))  # fmt: skip
