@@ -212,7 +212,7 @@ def test_her_multi_env_smoke():
 def test_box_observations_need_n_agents():
     with pytest.raises(ValueError, match="n_agents"):
         MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), policy_kwargs=TINY, device="cpu")
-    with pytest.raises(ValueError, match="divisible"):
+    with pytest.raises(ValueError, match="not a multiple of the 3 agents"):
         MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), n_agents=3, policy_kwargs=TINY, device="cpu")
     model = MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), n_agents=4, policy_kwargs=TINY, device="cpu")
     assert model.actor.agent_action_dim == 1

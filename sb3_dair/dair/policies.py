@@ -14,6 +14,7 @@ from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
 
 from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.agents import agent_action_dim
 from sb3_dair.common.distributions import LOG_STD_MAX, LOG_STD_MIN, agent_major_noise, squashed_gaussian
 from sb3_dair.common.utils import check_input_scale
 from sb3_dair.dair.networks import EntityAttentionNet
@@ -229,15 +230,6 @@ class DairCritic(_DairNet):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
-
-
-def agent_action_dim(action_space: spaces.Space, n_agents: int) -> int:
-    """Per-agent action width ``a`` of a joint ``Box(N * a)`` action space, with a clear error otherwise."""
-    if not isinstance(action_space, spaces.Box) or len(action_space.shape) != 1:
-        raise ValueError(f"DAIR needs a flat Box joint action space, got {action_space}")
-    if action_space.shape[0] % n_agents != 0:
-        raise ValueError(f"joint action width {action_space.shape[0]} is not a multiple of the {n_agents} agents")
-    return action_space.shape[0] // n_agents
 
 
 class DairPolicy(SACPolicy):

@@ -14,6 +14,7 @@ from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 
 from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.agents import agent_action_dim
 from sb3_dair.common.stacked import create_stacked_mlp
 
 
@@ -32,9 +33,7 @@ def infer_n_agents(observation_space: spaces.Space, action_space: spaces.Box, n_
                 f"(a Dict with a 'robots' key); got {observation_space}"
             )
         n_agents = EntityLayout.from_space(observation_space).n_robots
-    action_dim = get_action_dim(action_space)
-    if n_agents < 1 or action_dim % n_agents != 0:
-        raise ValueError(f"the action dimension {action_dim} is not divisible into {n_agents} equal agent slices")
+    agent_action_dim(action_space, n_agents)
     return n_agents
 
 

@@ -24,9 +24,10 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.agents import agent_action_dim
 from sb3_dair.common.distributions import agent_major_noise, squashed_gaussian
 from sb3_dair.common.stacked import create_stacked_mlp
-from sb3_dair.dair.policies import WRONG_ALGORITHM, DairPolicy, agent_action_dim
+from sb3_dair.dair.policies import WRONG_ALGORITHM, DairPolicy
 from sb3_dair.mlp.extractors import ScaledCombinedExtractor
 
 
