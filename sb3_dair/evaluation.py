@@ -1,7 +1,8 @@
 """Deterministic evaluation episodes of any SB3 model on a bimanual_gym env, scored with the paper's criteria.
 
-- :func:`load_model` loads a saved model of any supported algorithm (detected from the zip), onto the env's object
-  count through :func:`sb3_dair.transfer` for DAIR models, with clear errors for missing, corrupt or unfit models.
+- :func:`load_model` loads a saved model of any supported algorithm (detected from the zip) without running code from
+  the file, onto the env's object count through :func:`sb3_dair.transfer` for DAIR models, with its run's
+  VecNormalize statistics, and with clear errors for missing, corrupt or unfit models and models of another task.
 - :func:`run_episode` plays one episode and keeps its step infos, and optionally the attention of a DAIR model and the
   rendered frames (for heatmaps and videos).
 - :func:`evaluate_episodes` / :func:`evaluate_bimanual` score episodes with :mod:`bimanual_gym.metrics`.
@@ -9,9 +10,7 @@
 
 from __future__ import annotations
 
-import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,41 +18,20 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.save_util import json_to_data
+from stable_baselines3.common.vec_env import VecNormalize
 from tqdm import tqdm
 
 from bimanual_gym.metrics import DEFAULT_CONFLICT_DISTANCE, EpisodeMetrics, episode_metrics, summarize
-
-#: ``--algo`` names: ``(module, class)`` of the algorithm, imported on demand
-ALGORITHMS: dict[str, tuple[str, str]] = {
-    "dair": ("sb3_dair.dair.sac", "SAC"),
-    "sac": ("stable_baselines3", "SAC"),
-    "maddpg": ("sb3_dair.maddpg", "MADDPG"),
-    "td3": ("stable_baselines3", "TD3"),
-    "ddpg": ("stable_baselines3", "DDPG"),
-    "ppo": ("stable_baselines3", "PPO"),
-    "a2c": ("stable_baselines3", "A2C"),
-    "tqc": ("sb3_contrib", "TQC"),
-}
-
-#: module prefix of a saved ``policy_class`` -> algorithm (DDPG and A2C are read as TD3 and PPO: same policies)
-_POLICY_MODULES = (
-    ("sb3_dair.dair", "dair"),
-    ("sb3_dair.maddpg", "maddpg"),
-    ("stable_baselines3.sac", "sac"),
-    ("stable_baselines3.td3", "td3"),
-    ("stable_baselines3.common.policies", "ppo"),
-    ("sb3_contrib.tqc", "tqc"),
+from sb3_dair.tools.algorithms import ALGORITHMS, algorithm_class, detect_algorithm
+from sb3_dair.tools.model_files import (
+    UntrustedModelError,
+    check_task,
+    find_vecnormalize,
+    load_vecnormalize,
+    load_zip,
+    read_raw_data,
+    saved_spaces,
 )
-
-
-def algorithm_class(algo: str) -> type[BaseAlgorithm]:
-    """The algorithm class of an ``--algo`` name."""
-    if algo not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {algo!r}; choose one of {sorted(ALGORITHMS)}")
-    module, name = ALGORITHMS[algo]
-    return getattr(__import__(module, fromlist=[name]), name)
-
 
 def resolve_model_path(path: str | os.PathLike) -> Path:
     """The existing zip of ``path`` (``.zip`` may be omitted, as in ``model.save``); ``FileNotFoundError`` otherwise."""
@@ -65,47 +43,76 @@ def resolve_model_path(path: str | os.PathLike) -> Path:
 
 
 def read_model_data(path: str | os.PathLike) -> dict[str, Any]:
-    """The JSON ``data`` of a saved model (no weights loaded), with ``algo`` added: the detected algorithm or ``None``.
+    """The saved spaces of a model (rebuilt without reading any pickle), with ``algo`` (the detected algorithm or
+    ``None``), ``policy_module`` and ``raw`` (the zip's JSON data as stored) added.
 
     :raises FileNotFoundError: no such file
-    :raises ValueError: the file is not an SB3 model zip (corrupt, truncated, or another kind of file)
+    :raises ValueError: the file is not an SB3 model zip (corrupt, truncated, or another kind of file), or its spaces
+        cannot be rebuilt without their pickles (:class:`~sb3_dair.tools.model_files.UntrustedModelError`)
     """
     path = resolve_model_path(path)
-    try:
-        with zipfile.ZipFile(path) as archive:
-            raw = json.loads(archive.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, UnicodeDecodeError, OSError) as error:
-        raise ValueError(
-            f"{path} is not a valid Stable-Baselines3 model zip (corrupt or not a model): {error}"
-        ) from error
-    module = raw.get("policy_class", {}).get("__module__", "") if isinstance(raw.get("policy_class"), dict) else ""
-    data = json_to_data(json.dumps({k: raw[k] for k in ("observation_space", "action_space") if k in raw}))
-    if "observation_space" not in data or "action_space" not in data:
-        raise ValueError(f"{path} has no readable observation/action spaces; it is not a loadable SB3 model")
-    data["algo"] = next((algo for prefix, algo in _POLICY_MODULES if module.startswith(prefix)), None)
-    data["policy_module"] = module
-    return data
+    raw = read_raw_data(path)
+    observation_space, action_space = saved_spaces(raw, path)
+    policy = raw.get("policy_class")
+    module = str(policy.get("__module__", "")) if isinstance(policy, dict) else ""
+    return {
+        "observation_space": observation_space,
+        "action_space": action_space,
+        "algo": detect_algorithm(module),
+        "policy_module": module,
+        "raw": raw,
+    }
 
 
 def _space_mismatch(name: str, model_space: gym.Space, env_space: gym.Space) -> str:
     return f"{name}: model {model_space}, env {env_space}"
 
 
-def load_model(
-    path: str | os.PathLike, env: gym.Env, algo: str = "auto", device: str = "cpu"
-) -> tuple[BaseAlgorithm, str, bool]:
-    """Load a saved model for evaluation on ``env``.
+class NormalizedModel:
+    """A model that normalises its observations with its run's ``VecNormalize`` statistics before acting, for
+    evaluation on a plain (non-``VecNormalize``) env: ``predict`` and ``get_attention`` take the env's raw
+    observations; every other attribute is the model's."""
 
-    A DAIR model saved with another number of objects is loaded through :func:`sb3_dair.transfer`; every other
-    model must have been trained on exactly the env's observation and action spaces.
+    def __init__(self, model: BaseAlgorithm, statistics: VecNormalize):
+        self.model, self.statistics = model, statistics
+
+    def predict(self, observation: Any, *args: Any, **kwargs: Any) -> Any:
+        return self.model.predict(self.statistics.normalize_obs(observation), *args, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        attribute = getattr(self.model, name)
+        if name == "get_attention":
+            return lambda observation, *args, **kwargs: attribute(self.statistics.normalize_obs(observation), *args, **kwargs)
+        return attribute
+
+
+def load_model(
+    path: str | os.PathLike,
+    env: gym.Env,
+    algo: str = "auto",
+    device: str = "cpu",
+    trust_model: bool = False,
+    allow_other_task: bool = False,
+) -> tuple[BaseAlgorithm, str, bool]:
+    """Load a saved model for evaluation on ``env``, without running code from the file.
+
+    No pickle of the zip is read unless ``trust_model`` (:mod:`sb3_dair.tools.model_files`). A DAIR model saved
+    with another number of objects is loaded through :func:`sb3_dair.transfer`; every other model must have been
+    trained on exactly the env's observation and action spaces. A model that records another task than the env's is
+    refused unless ``allow_other_task``. When the model's run normalised its observations (``VecNormalize``), the
+    statistics are found beside it (:func:`~sb3_dair.tools.model_files.find_vecnormalize`) and the returned model is
+    a :class:`NormalizedModel` that applies them; missing statistics are an error.
 
     :param path: the model zip
-    :param env: the env it will run on
-    :param algo: an :data:`ALGORITHMS` name, or ``"auto"`` to detect it from the zip's saved policy class
+    :param env: the (plain, single) env it will run on
+    :param algo: an :data:`~sb3_dair.tools.algorithms.ALGORITHMS` name, or ``"auto"`` to detect it from the zip
     :param device: torch device
+    :param trust_model: let SB3 unpickle the zip's objects (runs code from the file: only for files you trust)
+    :param allow_other_task: run a model trained on another task (same observation layout) anyway
     :return: ``(model, algo, transferred)``
-    :raises FileNotFoundError: missing file
-    :raises ValueError: corrupt file, undetectable algorithm, or a model that does not fit the env
+    :raises FileNotFoundError: missing file, or missing VecNormalize statistics
+    :raises ValueError: corrupt file, undetectable algorithm, a model that does not fit the env or was trained on
+        another task, or one that cannot be loaded without its pickles
     """
     path = resolve_model_path(path)
     data = read_model_data(path)
@@ -120,20 +127,36 @@ def load_model(
     if data["action_space"] != env.action_space:
         mismatch = _space_mismatch("action space", data["action_space"], env.action_space)
         raise ValueError(f"model {path} does not fit the env: {mismatch}")
-    if data["observation_space"] == env.observation_space:
-        try:
-            return cls.load(path, env=env, device=device), algo, False
-        except Exception as error:  # a zip of another algorithm, or unreadable weights
-            raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): {error}") from error
-    if algo != "dair":
+    check_task(data["raw"], env, path, allow_other_task)
+    transferred = data["observation_space"] != env.observation_space
+    if transferred and not issubclass(cls, algorithm_class("dair")):
         raise ValueError(
             f"model {path} does not fit the env: "
             f"{_space_mismatch('observation space', data['observation_space'], env.observation_space)}. "
             "Only DAIR models run on another object count; check --env and --env-kwargs (e.g. n_objects)"
         )
-    from sb3_dair.dair.transfer import transfer
+    statistics_path = find_vecnormalize(path, data["raw"], env.spec.id if env.spec else None)
+    if transferred:
+        from sb3_dair.dair.transfer import transfer
 
-    return transfer(str(path), env, device=device), algo, True
+        model = transfer(str(path), env, device=device, trust_model=trust_model, allow_other_task=True)
+    else:
+        try:
+            model = load_zip(cls, path, env, trust_model=trust_model, device=device)
+        except UntrustedModelError:
+            raise
+        except Exception as error:  # a zip of another algorithm, or unreadable weights
+            raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): {error}") from error
+    if statistics_path is not None:
+        statistics = load_vecnormalize(statistics_path)
+        if statistics.observation_space != env.observation_space:
+            raise ValueError(
+                f"the VecNormalize statistics {statistics_path} are of another observation space than the env's "
+                f"({statistics.observation_space} vs {env.observation_space}): normalised inputs do not transfer to "
+                "another object count"
+            )
+        return NormalizedModel(model, statistics), algo, transferred  # type: ignore[return-value]
+    return model, algo, transferred
 
 
 @dataclass

@@ -16,6 +16,7 @@ from torch import nn
 
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
+from sb3_dair.tools.model_files import RemembersTask
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 
@@ -33,7 +34,7 @@ def frozen(module: nn.Module) -> Iterator[None]:
             p.requires_grad_(True)
 
 
-class SAC(sb3.SAC):
+class SAC(RemembersTask, sb3.SAC):
     """Soft Actor-Critic for ``N`` cooperating agents with Disentangled Attention Intrinsic Regularization (DAIR).
 
     Paper: "DAIR: Disentangled Attention Intrinsic Regularization for Safe and Efficient Bimanual Manipulation"

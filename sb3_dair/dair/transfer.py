@@ -2,7 +2,8 @@
 
 The DAIR networks have no parameter that depends on ``M`` (one shared region encoder, attention over any number of
 entities), so a model trained with ``M`` objects runs unchanged with ``M'`` objects: the paper's 2->3, 3->4 and 3->8
-Rearrange / Stack Tower and 2->4 two-towers settings. Everything else (agents, entity widths, action space) must match.
+Rearrange / Stack Tower and 2->4 two-towers settings. Everything else (agents, entity widths, action space, and the
+task itself when the model records it) must match.
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ from typing import Any
 
 import gymnasium as gym
 from gymnasium import spaces
-from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv
 
 from bimanual_gym.layout import EntityLayout
 from sb3_dair.dair.sac import SAC
+from sb3_dair.tools.model_files import check_task, load_zip, read_raw_data, saved_spaces
 
 
 def check_transferable(
@@ -39,23 +40,35 @@ def check_transferable(
         )
 
 
-def transfer(path: str, env: GymEnv | str, device: str = "auto", **kwargs: Any) -> SAC:
+def transfer(
+    path: str,
+    env: GymEnv | str,
+    device: str = "auto",
+    trust_model: bool = False,
+    allow_other_task: bool = False,
+    **kwargs: Any,
+) -> SAC:
     """Load a :class:`sb3_dair.SAC` model saved with ``M`` objects onto ``env`` with ``M'`` objects.
 
     The weights, optimiser states and temperatures are loaded; the replay buffer starts empty (it is not part of the
-    zip; its transitions would have the old width). Continue training (curriculum) with ``model.learn(...)``.
+    zip; its transitions would have the old width). Continue training (curriculum) with ``model.learn(...)``. No
+    pickle of the zip is read unless ``trust_model`` (see :mod:`sb3_dair.tools.model_files`).
 
     :param path: path of the saved model (``model.save(path)``)
     :param env: the target env (an env id, a gymnasium env or a VecEnv)
     :param device: device of the loaded model
-    :param kwargs: other arguments of :meth:`stable_baselines3.SAC.load` (e.g. ``custom_objects``)
+    :param trust_model: let SB3 unpickle the zip's objects (runs code from the file: only for files you trust)
+    :param allow_other_task: transfer onto another task with the same entity layout anyway (the model records the
+        task it was trained on; by default only its number of objects may change)
+    :param kwargs: other arguments of :meth:`stable_baselines3.SAC.load` (e.g. hyper-parameters, ``custom_objects``)
     :return: the model, bound to ``env``
-    :raises ValueError: when the task layout (agents, entity widths, action space) differs
+    :raises ValueError: when the task layout (agents, entity widths, action space) or the recorded task differs
     """
     if isinstance(env, str):
         env = gym.make(env)
-    data, _, _ = load_from_zip_file(path, device=device, load_data=True)
-    assert data is not None
-    check_transferable(data["observation_space"], data["action_space"], env.observation_space, env.action_space)
+    raw = read_raw_data(path)
+    observation_space, action_space = saved_spaces(raw, path)
+    check_transferable(observation_space, action_space, env.observation_space, env.action_space)
+    check_task(raw, env, path, allow_other_task)
     custom_objects = {**kwargs.pop("custom_objects", {}), "observation_space": env.observation_space}
-    return SAC.load(path, env=env, device=device, custom_objects=custom_objects, **kwargs)
+    return load_zip(SAC, path, env, trust_model=trust_model, device=device, custom_objects=custom_objects, **kwargs)  # type: ignore[return-value]

@@ -14,13 +14,14 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.td3.td3 import TD3
 
 from sb3_dair.maddpg.policies import MADDPGPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic, MultiInputPolicy
+from sb3_dair.tools.model_files import RemembersTask
 
 SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
 
 OtherActions = Literal["buffer", "current"]
 
 
-class MADDPG(TD3):
+class MADDPG(RemembersTask, TD3):
     """
     Multi-Agent Deep Deterministic Policy Gradient (MADDPG) for a joint action space.
 
