@@ -4,6 +4,7 @@
 - :class:`BimanualEvalCallback`: SB3's :class:`~stable_baselines3.common.callbacks.EvalCallback` (periodic
   deterministic episodes on a separate env, ``eval/mean_reward``, ``eval/success_rate``, best-model saving) that also
   logs the criteria of its evaluation episodes under ``eval/``.
+- :class:`AtomicCheckpointCallback`: SB3's ``CheckpointCallback`` whose files survive a kill mid-write.
 """
 
 from __future__ import annotations
@@ -11,10 +12,11 @@ from __future__ import annotations
 from collections import deque
 from typing import Any
 
-from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.logger import Logger
 
 from bimanual_gym.metrics import DEFAULT_CONFLICT_DISTANCE, EpisodeMetrics, episode_metrics, summarize
+from sb3_dair.tools.files import save_checkpoint
 
 #: the criteria both callbacks log (success rate is SB3's own ``rollout/success_rate`` / ``eval/success_rate``)
 LOGGED_KEYS = ("domination_rate", "conflict_rate", "contact_rate", "finish_steps", "untouched_episodes")
@@ -107,3 +109,22 @@ class BimanualEvalCallback(EvalCallback):
             if len(self._episodes) == self.n_eval_episodes:  # the last episode: recorded before EvalCallback dumps
                 _record(self.logger, "eval", self._episodes)
                 self.evaluations_metrics.append(summarize(self._episodes))
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's ``CheckpointCallback`` (same arguments, same file names) writing every file atomically, the model zip
+    last (:func:`sb3_dair.tools.files.save_checkpoint`): a kill during a save leaves the previous checkpoint intact
+    and no torn newest file, and a checkpoint whose zip exists has its replay buffer and VecNormalize files."""
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            path = save_checkpoint(
+                self.model,
+                self.save_path,
+                self.name_prefix,
+                replay_buffer=self.save_replay_buffer,
+                vecnormalize=self.save_vecnormalize,
+            )
+            if self.verbose >= 2:
+                print(f"Saving checkpoint to {path}")
+        return True

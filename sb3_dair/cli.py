@@ -16,17 +16,20 @@ print one ``error:`` line and exit with status 2.
 from __future__ import annotations
 
 import argparse
-import ast
-import csv
 import json
 import math
 import sys
+import warnings
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from bimanual_gym.metrics import CRITERIA, DEFAULT_CONFLICT_DISTANCE, aggregate, summarize
+from sb3_dair.tools.algorithms import ALGORITHMS
+from sb3_dair.tools.args import parse_pairs
+from sb3_dair.tools.files import atomic_write_text
+from sb3_dair.tools.tables import frame, json_safe, to_text, write_table
 
 #: table columns: (summary key, header, scale) -- rates are shown in percent as in the paper's tables
 TABLE_COLUMNS = (
@@ -39,18 +42,9 @@ TABLE_COLUMNS = (
 
 
 def parse_env_kwargs(pairs: Sequence[str]) -> dict[str, Any]:
-    """``key=value`` strings -> kwargs; values are Python literals when they parse as one (``3``, ``0.1``, ``True``,
-    ``(1, 2)``), strings otherwise."""
-    kwargs: dict[str, Any] = {}
-    for pair in pairs:
-        key, sep, text = pair.partition("=")
-        if not sep or not key.isidentifier():
-            raise ValueError(f"--env-kwargs takes key=value pairs, got {pair!r}")
-        try:
-            kwargs[key] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
-            kwargs[key] = text
-    return kwargs
+    """``key=value`` strings -> kwargs, through :func:`sb3_dair.tools.args.parse_value` (Python literals such as
+    ``3``, ``0.1``, ``True``, ``(1, 2)``; bare words are strings; nothing is evaluated as code)."""
+    return parse_pairs(pairs, "=", "--env-kwargs")
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any], **extra: Any):
@@ -73,48 +67,31 @@ def _cell(summary: dict[str, Any], key: str, scale: float) -> str:
 
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
     """A plain-text table of evaluation rows (each a summary plus ``model`` and ``algo``)."""
-    header = ["model", "algo", *(title for _, title, _ in TABLE_COLUMNS), "untouched", "episodes"]
-    body = [
+    table = frame(
         [
-            str(row["model"]),
-            str(row["algo"]),
-            *(_cell(row, key, scale) for key, _, scale in TABLE_COLUMNS),
-            str(row["untouched_episodes"]),
-            str(row["episodes"]),
+            {
+                "model": str(row["model"]),
+                "algo": str(row["algo"]),
+                **{title: _cell(row, key, scale) for key, title, scale in TABLE_COLUMNS},
+                "untouched": row["untouched_episodes"],
+                "episodes": row["episodes"],
+            }
+            for row in rows
         ]
-        for row in rows
-    ]
-    widths = [max(len(line[k]) for line in [header, *body]) for k in range(len(header))]
-    lines = ["  ".join(text.ljust(width) for text, width in zip(line, widths, strict=True)) for line in [header, *body]]
-    lines.insert(1, "  ".join("-" * width for width in widths))
-    return "\n".join(lines)
-
-
-def _json_safe(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_json_safe(v) for v in value]
-    return value
+    )
+    return to_text(table)
 
 
 def write_results(path: Path, result: dict[str, Any]) -> None:
     """JSON: everything (settings, per-model summaries and episodes, aggregate; NaN as null). CSV: one row per model,
     plus an ``all`` row across models when there are several."""
-    path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".json":
-        path.write_text(json.dumps(_json_safe(result), indent=2) + "\n")
+        atomic_write_text(path, json.dumps(json_safe(result), indent=2) + "\n")
         return
     rows = [{k: v for k, v in row.items() if k != "episode_metrics"} for row in result["models"]]
     if result.get("aggregate"):
         rows.append(result["aggregate"])
-    fields = list(dict.fromkeys(key for row in rows for key in row))
-    with open(path, "w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(frame(rows), path)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -124,7 +101,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         raise ValueError(f"--output must end with .json or .csv, got {args.output.name!r}")
     env_kwargs = parse_env_kwargs(args.env_kwargs)
     env = make_env(args.env, env_kwargs)
-    loaded = [load_model(path, env, args.algo) for path in args.models]  # every file checked before any episode
+    loaded = [
+        load_model(path, env, args.algo, **_trust(args)) for path in args.models
+    ]  # all checked before any episode
     models = []
     for path, (model, algo, transferred) in zip(args.models, loaded, strict=True):
         episodes = evaluate_episodes(
@@ -165,7 +144,7 @@ def _attention_episode(args: argparse.Namespace, **env_extra: Any):
     from sb3_dair.evaluation import has_attention, load_model, run_episode
 
     env = make_env(args.env, parse_env_kwargs(args.env_kwargs), **env_extra)
-    model, algo, _ = load_model(args.model, env, args.algo)
+    model, algo, _ = load_model(args.model, env, args.algo, **_trust(args))
     want_attention = getattr(args, "attention", True)
     if want_attention and not has_attention(model):
         raise ValueError(f"{args.model} is a {algo} model without attention; attention needs a DAIR / Attention model")
@@ -215,9 +194,47 @@ def cmd_curves(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> None:
-    from sb3_dair.evaluation import ALGORITHMS
+def _trust(args: argparse.Namespace) -> dict[str, bool]:
+    return {"trust_model": args.trust_model, "allow_other_task": args.allow_other_task}
 
+
+def add_trust_args(parser: argparse.ArgumentParser) -> None:
+    """``--trust-model`` and ``--allow-other-task``: the two explicit opt-ins of every program that loads models."""
+    parser.add_argument(
+        "--trust-model",
+        action="store_true",
+        help="let SB3 unpickle the model zips' objects: this runs code from the files, use it only for files you "
+        "trust (by default nothing pickled is read)",
+    )
+    parser.add_argument(
+        "--allow-other-task",
+        action="store_true",
+        help="run a model on another task than the one it records (same observation layout, other meaning)",
+    )
+
+
+def add_threads_arg(parser: argparse.ArgumentParser, default: int = 1) -> None:
+    """``--num-threads`` (rl_zoo3's name) for torch's thread count; ``--threads`` is a deprecated alias."""
+    parser.add_argument("--num-threads", type=int, default=default, help=f"torch threads (default {default})")
+    parser.add_argument("--threads", type=int, dest="deprecated_threads", help=argparse.SUPPRESS)
+
+
+def set_threads(args: argparse.Namespace) -> None:
+    """Apply ``--num-threads`` (or the deprecated ``--threads``), which must be >= 1 or -1 (torch's default)."""
+    threads = args.num_threads
+    if args.deprecated_threads is not None:
+        warnings.warn("--threads is deprecated: use --num-threads", FutureWarning, stacklevel=2)
+        threads = args.deprecated_threads
+    if threads == -1:
+        return
+    if threads < 1:
+        raise ValueError(f"--num-threads must be >= 1 (or -1 for torch's default), got {threads}")
+    import torch
+
+    torch.set_num_threads(threads)
+
+
+def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> None:
     if several:
         parser.add_argument("models", nargs="+", metavar="MODEL", help="saved model zips (e.g. one per seed)")
     else:
@@ -226,11 +243,12 @@ def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> N
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="e.g. n_objects=3")
     parser.add_argument("--algo", default="auto", choices=["auto", *ALGORITHMS], help="default: read from the zip")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k: seed + k)")
+    add_trust_args(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m sb3_dair", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    add_threads_arg(parser)
     commands = parser.add_subparsers(dest="command", required=True)
 
     evaluate = commands.add_parser("evaluate", help="score models with the paper's criteria")
@@ -272,10 +290,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "metrics", None) is not None and (unknown := set(args.metrics) - set(CRITERIA)):
         print(f"error: unknown --metrics {sorted(unknown)}; choose from {list(CRITERIA)}", file=sys.stderr)
         return 2
-    import torch
-
-    torch.set_num_threads(args.threads)
     try:
+        set_threads(args)
         return args.func(args)
     except (FileNotFoundError, ValueError) as error:
         print(f"error: {error}", file=sys.stderr)

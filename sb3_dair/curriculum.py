@@ -15,8 +15,15 @@ k`` replays stage ``k``::
     LOG/ALGO/ENV_k/ENV/config.yml     the zoo's record of the stage's hyper-parameters and arguments
     LOG/ALGO/curriculum.json          the stages and the ones completed
 
-Running the same command again resumes: completed stages (with ``metrics.json``) are skipped and an interrupted stage
-continues from its latest checkpoint with the remaining budget (the replay buffer restarts empty).
+Running the same command again resumes: completed stages (with ``metrics.json``, or a final model whose evaluation
+failed: only the evaluation is redone) are never retrained, and an interrupted stage continues from its newest
+checkpoint that loads (torn ones are skipped and named) with the remaining budget, its replay buffer, counters and
+logs: ``progress.csv`` and ``monitor.csv`` are continued (rows logged after the checkpoint are dropped, as those steps
+are run again). Every file is written atomically (:mod:`sb3_dair.tools.files`), so a kill at any moment, even during
+a checkpoint, loses at most the steps since the last checkpoint. Models and replay buffers are loaded without running
+their pickles (:mod:`sb3_dair.tools.model_files`). The curriculum file, the zoo config entry and ``-params`` are all
+checked before any work starts. ``normalize`` (VecNormalize) is refused: its statistics change shape with the number
+of objects.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import json
 import re
 import sys
 import time
+import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,10 +43,27 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.logger import configure
 
+from sb3_dair.cli import add_threads_arg, set_threads
 from sb3_dair.evaluation import evaluate_bimanual
-from sb3_dair.zoo.config import read_yaml
+from sb3_dair.tools.args import parse_pairs
+from sb3_dair.tools.files import (
+    atomic_write_text,
+    resumable_logger,
+    save_checkpoint,
+    save_model,
+    truncate_monitor,
+    truncate_progress,
+)
+from sb3_dair.tools.model_files import load_replay_buffer, read_raw_data, remember_task
+from sb3_dair.zoo.config import load_entry, read_yaml
+
+
+def _check_int(value: Any, name: str, minimum: int) -> int:
+    # YAML reads 1.2e5 as a float: whole floats are accepted as counts, strings and bools are not
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < minimum:
+        raise ValueError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+    return int(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,11 +85,18 @@ class Stage:
     env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "n_timesteps", int(self.n_timesteps))
-        if self.n_objects < 1 or self.n_timesteps < 1:
-            raise ValueError(f"n_objects and n_timesteps must be >= 1, got {self}")
-        if self.success_threshold is not None and not 0 < self.success_threshold <= 1:
-            raise ValueError(f"success_threshold must be in (0, 1], got {self.success_threshold}")
+        object.__setattr__(self, "n_objects", _check_int(self.n_objects, "n_objects", 1))
+        object.__setattr__(self, "n_timesteps", _check_int(self.n_timesteps, "n_timesteps", 1))
+        object.__setattr__(self, "success_window", _check_int(self.success_window, "success_window", 1))
+        threshold = self.success_threshold
+        if threshold is not None and (
+            isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or not 0 < threshold <= 1
+        ):
+            raise ValueError(f"success_threshold must be a number in (0, 1] or null, got {threshold!r}")
+        if not isinstance(self.env_kwargs, dict):
+            raise ValueError(f"env_kwargs must be a mapping, got {self.env_kwargs!r}")
+        if "n_objects" in self.env_kwargs:
+            raise ValueError("env_kwargs must not set n_objects: it is the stage's own n_objects")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,25 +106,42 @@ class Curriculum:
     stages: tuple[Stage, ...]
     eval_episodes: int = 50
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "eval_episodes", _check_int(self.eval_episodes, "eval_episodes", 1))
+        if not self.stages:
+            raise ValueError("a curriculum needs at least one stage")
+
 
 def load_curriculum(path: str | Path, env_id: str) -> Curriculum:
-    """Read the curriculum of ``env_id`` from a curriculum file; raises ``ValueError`` on unknown or invalid keys."""
+    """Read the curriculum of ``env_id`` from a curriculum file; ``ValueError`` naming the file, the stage and the key
+    on unknown keys or bad values."""
     content = read_yaml(path)
     if env_id not in content:
         raise ValueError(f"{path}: no curriculum for {env_id} (has: {sorted(content)})")
+    if not isinstance(content[env_id], dict):
+        raise ValueError(f"{path}: {env_id}: expected a mapping with 'stages', got {content[env_id]!r}")
     entry = dict(content[env_id])
     unknown = set(entry) - {field.name for field in dataclasses.fields(Curriculum)}
     stage_keys = {field.name for field in dataclasses.fields(Stage)}
-    stages = []
-    for index, stage in enumerate(entry.pop("stages", None) or []):
+    raw_stages = entry.pop("stages", None) or []
+    if not isinstance(raw_stages, list) or not all(isinstance(stage, dict) for stage in raw_stages):
+        raise ValueError(f"{path}: {env_id}: stages must be a list of mappings")
+    for index, stage in enumerate(raw_stages):
         unknown |= {f"stages[{index}].{key}" for key in set(stage) - stage_keys}
-        if not unknown:
-            stages.append(Stage(**stage))
     if unknown:
         raise ValueError(f"{path}: {env_id}: unknown key(s) {sorted(unknown)}")
+    stages = []
+    for index, stage in enumerate(raw_stages):
+        try:
+            stages.append(Stage(**stage))
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{path}: {env_id}: stages[{index}]: {error}") from error
     if not stages:
         raise ValueError(f"{path}: {env_id}: no stages")
-    return Curriculum(stages=tuple(stages), **entry)
+    try:
+        return Curriculum(stages=tuple(stages), **entry)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{path}: {env_id}: {error}") from error
 
 
 class StopOnSuccess(BaseCallback):
@@ -112,17 +161,37 @@ class StopOnSuccess(BaseCallback):
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
-def latest_checkpoint(folder: Path) -> tuple[Path, int] | None:
-    """The checkpoint with the most steps in ``folder`` (``rl_model_<steps>_steps.zip``) and its step count."""
+def checkpoints(folder: Path) -> list[tuple[Path, int]]:
+    """The checkpoints ``rl_model_<steps>_steps.zip`` of ``folder`` and their step counts, newest first."""
     found = [
-        (int(match.group(1)), path)
+        (path, int(match.group(1)))
         for path in folder.glob("rl_model_*_steps.zip")
         if (match := _CHECKPOINT.search(path.name))
     ]
-    if not found:
-        return None
-    steps, path = max(found)
-    return path, steps
+    return sorted(found, key=lambda item: item[1], reverse=True)
+
+
+def checkpoint_problem(path: Path) -> str | None:
+    """Why a checkpoint cannot be resumed from (a torn or unreadable zip, a missing weights file), or ``None``."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            if (bad := archive.testzip()) is not None:
+                return f"corrupt member {bad}"
+            if "policy.pth" not in archive.namelist():
+                return "no policy weights"
+        read_raw_data(path)
+    except (zipfile.BadZipFile, OSError, ValueError) as error:
+        return str(error)
+    return None
+
+
+def latest_checkpoint(folder: Path) -> tuple[Path, int] | None:
+    """The newest checkpoint of ``folder`` that loads (see :func:`checkpoint_problem`), naming the ones skipped."""
+    for path, steps in checkpoints(folder):
+        if (problem := checkpoint_problem(path)) is None:
+            return path, steps
+        print(f"[curriculum] skipping checkpoint {path.name}: {problem}")
+    return None
 
 
 def _stage_args(
@@ -130,6 +199,142 @@ def _stage_args(
 ) -> argparse.Namespace:
     # The fields the zoo saves in args.yml and that its enjoy / record_video read back (env_kwargs).
     return argparse.Namespace(algo=algo, env=env_id, conf_file=conf_file, env_kwargs=env_kwargs, seed=seed, **extra)
+
+
+def check_run(
+    algo: str, env_id: str, conf_file: str, curriculum: Curriculum, hyperparams: dict[str, Any] | None
+) -> dict[str, Any]:
+    """Everything a run needs, checked before any work: the zoo config entry (its problems, see
+    :func:`sb3_dair.zoo.config.check_entry`), the overrides, no ``normalize``; returns the entry's ``env_kwargs``."""
+    from sb3_dair.zoo.config import check_entry
+
+    content = read_yaml(conf_file)
+    if env_id not in content:
+        raise ValueError(f"{conf_file}: no entry for {env_id} (has: {sorted(content)})")
+    entry = {**content[env_id], **(hyperparams or {})}
+    if problems := check_entry(algo, env_id, entry):
+        raise ValueError(f"{conf_file} with the overrides: " + "; ".join(problems))
+    if entry.get("normalize"):
+        raise ValueError(
+            f"{conf_file}: {env_id}: normalize (VecNormalize) is not supported by the curriculum: its statistics of "
+            "the objects change shape with n_objects; remove it or train the stages one by one with the zoo"
+        )
+    env_kwargs = dict(entry.get("env_kwargs") or {})
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"{conf_file}: {env_id}.env_kwargs must be a mapping")
+    for stage in curriculum.stages:
+        overlap = set(stage.env_kwargs) & {"n_objects"}
+        if overlap:
+            raise ValueError(f"stage env_kwargs must not set {sorted(overlap)}")
+    return env_kwargs
+
+
+@dataclasses.dataclass
+class _StageRun:
+    """Where one stage of a run stands (see :func:`run_curriculum`)."""
+
+    number: int
+    stage: Stage
+    folder: Path
+    start_from: str = ""
+    done_steps: int = 0
+
+    @property
+    def model_path(self) -> Path:
+        return self.folder / f"{self.folder.name.rsplit('_', 1)[0]}.zip"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.folder / "metrics.json"
+
+
+def _resume_logs(run: _StageRun, n_envs: int) -> None:
+    # rows logged after the checkpoint belong to steps that are run again: drop them so that each is logged once
+    if run.done_steps:
+        truncate_progress(run.folder / "progress.csv", run.done_steps)
+        for monitor in run.folder.glob("*.monitor.csv"):
+            truncate_monitor(monitor, run.done_steps // n_envs)
+
+
+def _train_stage(
+    run: _StageRun,
+    manager_kwargs: dict[str, Any],
+    verbose: int,
+    progress_bar: bool,
+    on_stage_start: Callable[[int, BaseAlgorithm], None] | None,
+    callbacks: Sequence[BaseCallback],
+) -> tuple[BaseAlgorithm, bool, float]:
+    """Train (or continue) one stage and save its final model; returns the model, whether the success threshold
+    stopped it, and the training seconds."""
+    from sb3_dair.zoo.experiment import ZooExperimentManager
+
+    remaining = run.stage.n_timesteps - run.done_steps
+    manager = ZooExperimentManager(
+        n_timesteps=max(remaining, 1), trained_agent=run.start_from, verbose=verbose, **manager_kwargs
+    )
+    # rl_zoo3 has no public way to choose the run folder: the curriculum's layout sets it
+    manager.save_path, manager.params_path = str(run.folder), str(run.folder / manager.env_name)
+    setup = manager.setup_experiment()
+    assert setup is not None
+    model = setup[0]
+    buffer = run.folder / f"rl_model_replay_buffer_{run.done_steps}_steps.pkl"
+    if run.done_steps and buffer.is_file():
+        load_replay_buffer(model, buffer)
+    elif run.done_steps:  # a checkpoint without replay buffer: collect learning_starts samples again first
+        print(f"[curriculum] no replay buffer beside the checkpoint ({buffer.name}): it restarts empty")
+        model.learning_starts += model.num_timesteps  # type: ignore[attr-defined]
+    if on_stage_start is not None:
+        on_stage_start(run.number, model)
+    stage = run.stage
+    stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
+    _resume_logs(run, model.n_envs)
+    model.set_logger(resumable_logger(run.folder, stdout=bool(verbose)))
+    remember_task(model)
+    started = time.time()
+    try:
+        if remaining > 0:
+            stage_callbacks = [*manager.callbacks, *callbacks, *([stopper] if stopper else [])]
+            model.learn(
+                remaining, callback=stage_callbacks, reset_num_timesteps=run.done_steps == 0, progress_bar=progress_bar
+            )
+    except KeyboardInterrupt:
+        path = save_checkpoint(model, run.folder, replay_buffer=True)
+        print(f"[curriculum] interrupted: checkpoint {path.name}; run again to resume")
+        raise
+    finally:
+        assert model.env is not None
+        model.env.close()
+    save_model(model, run.model_path)
+    return model, bool(stopper and stopper.reached), round(time.time() - started, 1)
+
+
+def _evaluate_stage(
+    run: _StageRun,
+    model: BaseAlgorithm | None,
+    algo: str,
+    env_kwargs: dict[str, Any],
+    curriculum: Curriculum,
+    seed: int,
+    training: dict[str, Any],
+) -> dict[str, Any]:
+    """Evaluate a stage's final model (``model``, or loaded from its zip) and write its ``metrics.json``."""
+    from sb3_dair.evaluation import load_model
+
+    env = gym.make(run.folder.name.rsplit("_", 1)[0], **env_kwargs)
+    if model is None:
+        model, _, _ = load_model(run.model_path, env, algo="dair" if algo == "attention" else algo)
+    evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
+    env.close()
+    metrics = {
+        "stage": run.number,
+        **dataclasses.asdict(run.stage),
+        "num_timesteps": int(model.num_timesteps),
+        **training,
+        "model": str(run.model_path),
+        "evaluation": evaluation,
+    }
+    atomic_write_text(run.metrics_path, json.dumps(metrics, indent=2))
+    return metrics
 
 
 def run_curriculum(
@@ -156,7 +361,7 @@ def run_curriculum(
     :param curriculum: the stages (see :func:`load_curriculum`)
     :param log_folder: output folder (layout in the module docstring)
     :param seed: random seed of every stage
-    :param save_freq: checkpoint every ``save_freq`` samples (``-1``: only on interruption)
+    :param save_freq: checkpoint (model, replay buffer) every ``save_freq`` samples (``-1``: only on interruption)
     :param eval_freq: rl_zoo3's periodic EvalCallback every ``eval_freq`` samples (``-1``: none)
     :param device: torch device
     :param verbose: verbosity of the zoo and the algorithm
@@ -166,99 +371,53 @@ def run_curriculum(
     :param callbacks: more callbacks for every stage (besides the config's, checkpoints and ``success_threshold``)
     :return: the metrics of every stage
     """
-    from sb3_dair.zoo.experiment import ZooExperimentManager
     from sb3_dair.zoo.registration import register_algos
 
     register_algos()
+    entry_env_kwargs = check_run(algo, env_id, conf_file, curriculum, hyperparams)
     root = Path(log_folder) / algo
     root.mkdir(parents=True, exist_ok=True)
-    state_path = root / "curriculum.json"
     state: dict[str, Any] = {"algo": algo, "env": env_id, "conf_file": conf_file, "seed": seed}
     state["stages"] = [dataclasses.asdict(stage) for stage in curriculum.stages]
     results: list[dict[str, Any]] = []
     previous_model = ""
     for number, stage in enumerate(curriculum.stages, start=1):
-        folder = root / f"{env_id}_{number}"
-        model_path, metrics_path = folder / f"{env_id}.zip", folder / "metrics.json"
+        run = _StageRun(number, stage, root / f"{env_id}_{number}", start_from=previous_model)
         header = f"[curriculum] stage {number}/{len(curriculum.stages)}: {stage.n_objects} object(s)"
-        if metrics_path.exists():
-            print(f"{header}: done before, skipped ({metrics_path})")
-            results.append(json.loads(metrics_path.read_text()))
-            previous_model = str(model_path)
-            continue
-        start_from, done_steps = previous_model, 0
-        if (checkpoint := latest_checkpoint(folder)) is not None:
-            start_from, done_steps = str(checkpoint[0]), checkpoint[1]
-        remaining = stage.n_timesteps - done_steps
-        print(f"{header}, {done_steps}/{stage.n_timesteps} samples done, starting from {start_from or 'scratch'}")
-        env_kwargs = {**_entry_env_kwargs(conf_file, env_id), **stage.env_kwargs, "n_objects": stage.n_objects}
-        args = _stage_args(algo, env_id, conf_file, env_kwargs, seed, curriculum_stage=number, trained_agent=start_from)
-        manager = ZooExperimentManager(
-            args,
-            algo,
-            env_id,
-            str(log_folder),
-            n_timesteps=max(remaining, 1),
-            eval_freq=eval_freq,
-            save_freq=save_freq,
-            hyperparams={**(hyperparams or {}), "env_kwargs": env_kwargs},
-            env_kwargs=env_kwargs,
-            trained_agent=start_from,
-            seed=seed,
-            verbose=verbose,
-            device=device,
-            config=conf_file,
-        )
-        manager.save_path, manager.params_path = str(folder), str(folder / env_id)
-        setup = manager.setup_experiment()
-        assert setup is not None
-        model = setup[0]
-        if done_steps:  # the checkpoint has no replay buffer: collect learning_starts samples again before updates
-            model.learning_starts += model.num_timesteps  # type: ignore[attr-defined]
-        if on_stage_start is not None:
-            on_stage_start(number, model)
-        stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
-        model.set_logger(configure(str(folder), ["stdout", "csv"] if verbose else ["csv"]))
-        started = time.time()
-        try:
-            if remaining > 0:
-                stage_callbacks = [*manager.callbacks, *callbacks, *([stopper] if stopper else [])]
-                model.learn(
-                    remaining, callback=stage_callbacks, reset_num_timesteps=done_steps == 0, progress_bar=progress_bar
-                )
-        except KeyboardInterrupt:
-            model.save(folder / f"rl_model_{model.num_timesteps}_steps")
-            print(f"[curriculum] interrupted: checkpoint rl_model_{model.num_timesteps}_steps.zip; run again to resume")
-            raise
-        finally:
-            assert model.env is not None
-            model.env.close()
-        manager.save_trained_model(model)
-        env = gym.make(env_id, **env_kwargs)
-        evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
-        env.close()
-        metrics = {
-            "stage": number,
-            **dataclasses.asdict(stage),
-            "num_timesteps": int(model.num_timesteps),
-            "stopped_at_threshold": bool(stopper and stopper.reached),
-            "train_seconds": round(time.time() - started, 1),
-            "model": str(model_path),
-            "evaluation": evaluation,
-        }
-        metrics_path.write_text(json.dumps(metrics, indent=2))
-        print(f"[curriculum] stage {number} done: success {evaluation['success_rate']:.2f} -> {metrics_path}")
-        results.append(metrics)
-        previous_model = str(model_path)
+        env_kwargs = {**entry_env_kwargs, **stage.env_kwargs, "n_objects": stage.n_objects}
+        if run.metrics_path.exists():
+            print(f"{header}: done before, skipped ({run.metrics_path})")
+            results.append(json.loads(run.metrics_path.read_text()))
+        elif run.model_path.exists() and checkpoint_problem(run.model_path) is None:
+            print(f"{header}: trained before, evaluating {run.model_path}")
+            results.append(_evaluate_stage(run, None, algo, env_kwargs, curriculum, seed, {}))
+        else:
+            if (checkpoint := latest_checkpoint(run.folder)) is not None:
+                run.start_from, run.done_steps = str(checkpoint[0]), checkpoint[1]
+            print(f"{header}, {run.done_steps}/{stage.n_timesteps} samples done, from {run.start_from or 'scratch'}")
+            args = _stage_args(algo, env_id, conf_file, env_kwargs, seed, curriculum_stage=number)
+            args.trained_agent = run.start_from
+            manager_kwargs = dict(
+                args=args, algo=algo, env_id=env_id, log_folder=str(log_folder), eval_freq=eval_freq,
+                save_freq=save_freq, hyperparams={**(hyperparams or {}), **_append_monitor(conf_file, env_id),
+                "env_kwargs": env_kwargs}, env_kwargs=env_kwargs, seed=seed, device=device, config=conf_file,
+            )  # fmt: skip
+            model, stopped, seconds = _train_stage(
+                run, manager_kwargs, verbose, progress_bar, on_stage_start, callbacks
+            )
+            training = {"stopped_at_threshold": stopped, "train_seconds": seconds}
+            results.append(_evaluate_stage(run, model, algo, env_kwargs, curriculum, seed, training))
+            print(f"[curriculum] stage {number} done: success {results[-1]['evaluation']['success_rate']:.2f}")
+        previous_model = str(run.model_path)
         state["completed"] = [result["stage"] for result in results]
-        state_path.write_text(json.dumps(state, indent=2))
-    state["completed"] = [result["stage"] for result in results]
-    state_path.write_text(json.dumps(state, indent=2))
+        atomic_write_text(root / "curriculum.json", json.dumps(state, indent=2))
     return results
 
 
-def _entry_env_kwargs(conf_file: str, env_id: str) -> dict[str, Any]:
-    return dict(read_yaml(conf_file)[env_id].get("env_kwargs") or {})
+def _append_monitor(conf_file: str, env_id: str) -> dict[str, Any]:
+    # a resumed stage continues its monitor.csv files (SB3's Monitor overwrites them by default)
+    monitor_kwargs = load_entry(conf_file, env_id).get("monitor_kwargs") or {}
+    return {"monitor_kwargs": {**monitor_kwargs, "override_existing": False}}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -272,24 +431,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--save-freq", type=int, default=-1, help="checkpoint every N samples (-1: on interrupt)")
     parser.add_argument("--eval-freq", type=int, default=-1, help="rl_zoo3 EvalCallback every N samples (-1: none)")
     parser.add_argument("--device", default="auto")
-    parser.add_argument("--num-threads", type=int, default=-1, help="torch threads (-1: torch's default)")
+    add_threads_arg(parser, default=-1)
     parser.add_argument("--verbose", type=int, default=1)
     parser.add_argument("-P", "--progress", action="store_true", help="show a progress bar per stage")
     parser.add_argument("-params", "--hyperparams", nargs="+", default=[], help="overrides, e.g. batch_size:64")
     args = parser.parse_args(argv)
-    if args.num_threads > 0:
-        import torch
-
-        torch.set_num_threads(args.num_threads)
-    overrides = {}
-    for item in args.hyperparams:  # the zoo's StoreDict syntax: key:python-value
-        key, _, value = item.partition(":")
-        overrides[key] = eval(value)
+    try:
+        set_threads(args)
+        overrides = parse_pairs(args.hyperparams, ":", "-params")  # the zoo's syntax key:value, never eval'd
+        curriculum = load_curriculum(args.curriculum, args.env)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     results = run_curriculum(
         args.algo,
         args.env,
         args.conf_file,
-        load_curriculum(args.curriculum, args.env),
+        curriculum,
         args.log_folder,
         seed=args.seed,
         save_freq=args.save_freq,

@@ -33,6 +33,7 @@ from sb3_dair.tools.model_files import (
     saved_spaces,
 )
 
+
 def resolve_model_path(path: str | os.PathLike) -> Path:
     """The existing zip of ``path`` (``.zip`` may be omitted, as in ``model.save``); ``FileNotFoundError`` otherwise."""
     path = Path(path)
@@ -82,7 +83,9 @@ class NormalizedModel:
     def __getattr__(self, name: str) -> Any:
         attribute = getattr(self.model, name)
         if name == "get_attention":
-            return lambda observation, *args, **kwargs: attribute(self.statistics.normalize_obs(observation), *args, **kwargs)
+            return lambda observation, *args, **kwargs: attribute(
+                self.statistics.normalize_obs(observation), *args, **kwargs
+            )
         return attribute
 
 

@@ -123,7 +123,9 @@ class _Converter:
             return self.name(node)
         if isinstance(node, ast.Call):
             function = _dotted(node.func) or ""
-            container = _CONTAINERS.get(function) or (self.names.get(function) if callable(self.names.get(function)) else None)
+            container = _CONTAINERS.get(function) or (
+                self.names.get(function) if callable(self.names.get(function)) else None
+            )
             if container is None:
                 raise self.refuse(node, "call not allowed (only dict(...), list(...), tuple(...))")
             if any(keyword.arg is None for keyword in node.keywords) or any(

@@ -25,7 +25,8 @@ task unless ``allow_other_task=True`` (``--allow-other-task``).
 
 **VecNormalize.** :func:`find_vecnormalize` finds the statistics of the model's run where SB3's checkpoints and
 rl_zoo3 put them; :func:`load_vecnormalize` reads them through a restricted unpickler that only builds the classes
-such a file holds (``VecNormalize``, ``RunningMeanStd``, spaces, numpy arrays), so they need no trust either.
+such a file holds (``VecNormalize``, ``RunningMeanStd``, spaces, numpy arrays), so they need no trust either; and so
+does :func:`load_replay_buffer` for replay buffers (SB3's buffer classes, arrays, ``torch.device``).
 """
 
 from __future__ import annotations
@@ -78,7 +79,9 @@ def read_raw_data(path: str | os.PathLike) -> dict[str, Any]:
         with zipfile.ZipFile(path) as archive:
             raw = json.loads(archive.read("data"))
     except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, UnicodeDecodeError, OSError) as error:
-        raise ValueError(f"{path} is not a valid Stable-Baselines3 model zip (corrupt or not a model): {error}") from error
+        raise ValueError(
+            f"{path} is not a valid Stable-Baselines3 model zip (corrupt or not a model): {error}"
+        ) from error
     if not isinstance(raw, dict):
         raise ValueError(f"{path} is not a valid Stable-Baselines3 model zip: its data is not a mapping")
     return raw
@@ -123,7 +126,9 @@ def saved_space(entry: Any, name: str = "space") -> gym.Space:
         if kind.endswith("spaces.dict.Dict'>"):
             return spaces.Dict(parse_value(entry["spaces"], where=name, names=_SPACE_NAMES))
     except (KeyError, TypeError, ValueError) as error:
-        raise UntrustedModelError(f"cannot rebuild the saved {name} ({kind}) without its pickle ({error}); {TRUST_HINT}")
+        raise UntrustedModelError(
+            f"cannot rebuild the saved {name} ({kind}) without its pickle ({error}); {TRUST_HINT}"
+        ) from error
     raise UntrustedModelError(f"cannot rebuild a saved {name} of type {kind} without its pickle; {TRUST_HINT}")
 
 
@@ -147,7 +152,9 @@ def saved_class(entry: Mapping[str, Any], candidates: list[type], name: str) -> 
     module = entry.get("__module__")
     known = [*candidates, *(_import(target) for target in ALLOWED_NAMES.values() if ":" in target)]
     same_module = list(dict.fromkeys(cls for cls in known if isinstance(cls, type) and cls.__module__ == module))
-    named = [cls for cls in same_module if cls.__qualname__ in _class_names(entry) or cls.__doc__ == entry.get("__doc__")]
+    named = [
+        cls for cls in same_module if cls.__qualname__ in _class_names(entry) or cls.__doc__ == entry.get("__doc__")
+    ]
     if len(named) == 1:
         return named[0]
     if len(same_module) == 1 and not _class_names(entry):
@@ -408,11 +415,53 @@ _VECNORMALIZE_GLOBALS = {
 }
 
 
-class _StatisticsUnpickler(pickle.Unpickler):
+#: ... and a replay buffer pickle (``save_replay_buffer``) these as well
+_REPLAY_BUFFER_GLOBALS = _VECNORMALIZE_GLOBALS | {
+    ("stable_baselines3.common.buffers", "ReplayBuffer"),
+    ("stable_baselines3.common.buffers", "DictReplayBuffer"),
+    ("stable_baselines3.her.her_replay_buffer", "HerReplayBuffer"),
+    ("stable_baselines3.her.goal_selection_strategy", "GoalSelectionStrategy"),
+    ("torch", "device"),
+    ("numpy._core.numeric", "_frombuffer"),
+    ("numpy.core.numeric", "_frombuffer"),
+}
+
+
+class _RestrictedUnpickler(pickle.Unpickler):
+    """An unpickler that builds only the listed globals (the ``pickle`` documentation's "restricting globals")."""
+
+    def __init__(self, file: Any, allowed: set[tuple[str, str]], kind: str):
+        super().__init__(file)
+        self.allowed, self.kind = allowed, kind
+
     def find_class(self, module: str, name: str) -> Any:
-        if (module, name) not in _VECNORMALIZE_GLOBALS:
-            raise UntrustedModelError(f"a VecNormalize file does not hold {module}.{name}; refused to build it")
+        if (module, name) not in self.allowed:
+            raise UntrustedModelError(f"a {self.kind} file does not hold {module}.{name}; refused to build it")
         return super().find_class(module, name)
+
+
+def _restricted_load(path: str | os.PathLike, allowed: set[tuple[str, str]], kind: str) -> Any:
+    try:
+        return _RestrictedUnpickler(io.BytesIO(Path(path).read_bytes()), allowed, kind).load()
+    except (pickle.UnpicklingError, EOFError, AttributeError, TypeError, IndexError) as error:
+        raise ValueError(f"{path} is not a readable {kind} file: {error}") from error
+
+
+def load_replay_buffer(model: BaseAlgorithm, path: str | os.PathLike, truncate_last_traj: bool = True) -> None:
+    """``model.load_replay_buffer(path)`` through a restricted unpickler (only replay buffers, spaces and arrays are
+    built), so that a replay buffer file runs no code either."""
+    from stable_baselines3.common.buffers import ReplayBuffer
+    from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
+
+    buffer = _restricted_load(path, _REPLAY_BUFFER_GLOBALS, "replay buffer")
+    if not isinstance(buffer, ReplayBuffer):
+        raise ValueError(f"{path} holds a {type(buffer).__name__}, not a replay buffer")
+    if isinstance(buffer, HerReplayBuffer):
+        buffer.set_env(model.get_env())  # type: ignore[arg-type]
+        if truncate_last_traj:
+            buffer.truncate_last_trajectory()
+    buffer.device = model.device
+    model.replay_buffer = buffer  # type: ignore[attr-defined]
 
 
 def load_vecnormalize(path: str | os.PathLike, venv: VecEnv | None = None) -> VecNormalize:
@@ -422,10 +471,7 @@ def load_vecnormalize(path: str | os.PathLike, venv: VecEnv | None = None) -> Ve
     :param venv: the VecEnv to wrap (``None``: statistics only, for :meth:`VecNormalize.normalize_obs`)
     :raises UntrustedModelError: the file names anything else
     """
-    try:
-        statistics = _StatisticsUnpickler(io.BytesIO(Path(path).read_bytes())).load()
-    except (pickle.UnpicklingError, EOFError, AttributeError, TypeError) as error:
-        raise ValueError(f"{path} is not a readable VecNormalize file: {error}") from error
+    statistics = _restricted_load(path, _VECNORMALIZE_GLOBALS, "VecNormalize")
     if not isinstance(statistics, VecNormalize):
         raise ValueError(f"{path} holds a {type(statistics).__name__}, not VecNormalize statistics")
     if venv is not None:
@@ -450,7 +496,7 @@ def read_zoo_config(path: str | os.PathLike) -> dict[str, Any]:
     """rl_zoo3's ``config.yml`` of a run, read without its unsafe YAML loader (only plain values and the
     ``OrderedDict`` it writes; any other Python tag is a ``yaml.YAMLError``)."""
     with open(path) as file:
-        content = yaml.load(file, Loader=_ZooConfigLoader)  # noqa: S506 (a SafeLoader subclass)
+        content = yaml.load(file, Loader=_ZooConfigLoader)
     return dict(content or {})
 
 

@@ -1,7 +1,9 @@
 """``python -m sb3_dair.zoo {train,enjoy,record_video,check} ...``: rl_zoo3's commands with the DAIR algorithms.
 
-``train``, ``enjoy`` and ``record_video`` take exactly rl_zoo3's arguments (``--algo dair|attention|maddpg|sac|...``);
-``check FILE...`` validates zoo config files (see :func:`sb3_dair.zoo.check_config`).
+``train``, ``enjoy`` and ``record_video`` take rl_zoo3's arguments (``--algo dair|attention|maddpg|sac|...``), whose
+``key:value`` values (``--env-kwargs``, ``-params``) are parsed without ``eval`` (:mod:`sb3_dair.tools.args`);
+``train --trust-model`` lets SB3 unpickle the ``--trained-agent`` zip and its replay buffer (by default no pickle of
+it is read). ``check FILE...`` validates zoo config files (see :func:`sb3_dair.zoo.check_config`).
 """
 
 from __future__ import annotations
@@ -28,6 +30,16 @@ def main(argv: list[str] | None = None) -> int:
     from sb3_dair.zoo.registration import register_algos
 
     register_algos()
+    if "--trust-model" in rest:
+        if command != "train":
+            print(
+                f"error: --trust-model applies to train (--trained-agent); {command} is rl_zoo3's own", file=sys.stderr
+            )
+            return 2
+        from sb3_dair.zoo.experiment import ZooExperimentManager
+
+        rest = [arg for arg in rest if arg != "--trust-model"]
+        ZooExperimentManager.trust_model = True
     sys.argv = [f"sb3_dair.zoo {command}", *rest]
     if command == "train":
         import rl_zoo3.train

@@ -7,15 +7,13 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import rl_zoo3.exp_manager
 import yaml
 from gymnasium.envs.registration import load_env_creator
 from rl_zoo3.utils import ALGOS, get_callback_list, get_class_by_name
 
 import bimanual_gym
-
-#: algorithm config file name (without ``.yml`` and a ``_cpu`` suffix) -> rl_zoo3 algorithm name
-CONFIG_ALGOS = {"dair": "dair", "attention": "attention", "sac_mlp": "sac", "maddpg": "maddpg"}
+from sb3_dair.tools.algorithms import CONFIG_ALGOS
+from sb3_dair.tools.args import parse_value
 
 #: hyper-parameter keys rl_zoo3's ExperimentManager consumes itself (the others go to the algorithm's constructor)
 ZOO_ONLY_KEYS = frozenset(
@@ -33,8 +31,9 @@ ZOO_ONLY_KEYS = frozenset(
         "noise_std",
     }
 )
-#: keys rl_zoo3 evaluates as Python when they are strings (in the namespace of ``rl_zoo3.exp_manager``)
-EVALUATED_KEYS = ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs", "monitor_kwargs")
+#: keys rl_zoo3 evaluates as Python when they are strings; :class:`~sb3_dair.zoo.experiment.ZooExperimentManager`
+#: parses them with :func:`sb3_dair.tools.args.parse_value` first, so rl_zoo3 never ``eval``s them
+EVALUATED_KEYS = ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs", "monitor_kwargs", "normalize")
 #: constructor arguments the algorithm passes to its policy / replay buffer itself
 _POLICY_SET_BY_ALGO = frozenset({"observation_space", "action_space", "lr_schedule"})
 _BUFFER_SET_BY_ALGO = frozenset({"buffer_size", "observation_space", "action_space", "device", "n_envs", "env"})
@@ -54,8 +53,8 @@ def constructor_parameters(cls: type) -> set[str]:
 
 
 def zoo_keys(algo: str) -> set[str]:
-    """Every key a zoo config entry of ``algo`` may have (``ALGOS`` must hold it: see ``register_algos``)."""
-    return (constructor_parameters(ALGOS[algo]) - {"env", "_init_setup_model"}) | ZOO_ONLY_KEYS | {"policy"}
+    """Every key a zoo config entry of ``algo`` may have."""
+    return (constructor_parameters(_algo_class(algo)) - {"env", "_init_setup_model"}) | ZOO_ONLY_KEYS | {"policy"}
 
 
 def config_algo(path: str | Path) -> str:
@@ -74,18 +73,29 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return content
 
 
-def evaluate_value(value: Any) -> Any:
-    """What rl_zoo3 makes of a string value of :data:`EVALUATED_KEYS` (other values are returned unchanged)."""
-    return eval(value, vars(rl_zoo3.exp_manager)) if isinstance(value, str) else value
+def evaluate_value(value: Any, where: str = "config value") -> Any:
+    """The value a string of :data:`EVALUATED_KEYS` stands for (:func:`sb3_dair.tools.args.parse_value`: literals
+    and allowed names, never ``eval``); other values are returned unchanged."""
+    return parse_value(value, where=where) if isinstance(value, str) else value
 
 
 def load_entry(path: str | Path, env_id: str) -> dict[str, Any]:
-    """The hyper-parameters of ``env_id`` in a zoo config, :data:`EVALUATED_KEYS` evaluated as rl_zoo3 does."""
-    entry = dict(read_yaml(path)[env_id])
+    """The hyper-parameters of ``env_id`` in a zoo config, :data:`EVALUATED_KEYS` parsed (:func:`evaluate_value`)."""
+    content = read_yaml(path)
+    if env_id not in content:
+        raise ValueError(f"{path}: no entry for {env_id} (has: {sorted(content)})")
+    entry = dict(content[env_id])
     for key in EVALUATED_KEYS:
         if key in entry:
-            entry[key] = evaluate_value(entry[key])
+            entry[key] = evaluate_value(entry[key], f"{path}: {env_id}.{key}")
     return entry
+
+
+def _algo_class(algo: str) -> type:
+    # the registry's algorithms first: they need no register_algos() (``python -m sb3_dair.zoo check`` runs without)
+    from sb3_dair.tools.algorithms import ALGORITHMS
+
+    return ALGORITHMS[algo].load_class() if algo in ALGORITHMS else ALGOS[algo]
 
 
 def _unknown(keys: Any, allowed: set[str], where: str) -> list[str]:
@@ -101,10 +111,10 @@ def check_entry(algo: str, env_id: str, entry: dict[str, Any]) -> list[str]:
     if "n_timesteps" not in entry:
         problems.append(f"{where}: n_timesteps missing")
     try:
-        values = {key: evaluate_value(entry[key]) for key in EVALUATED_KEYS if key in entry}
-    except Exception as error:
-        return [*problems, f"{where}: cannot evaluate: {error!r}"]
-    algo_class = ALGOS[algo]
+        values = {key: evaluate_value(entry[key], f"{where}.{key}") for key in EVALUATED_KEYS if key in entry}
+    except (ValueError, TypeError) as error:
+        return [*problems, f"{where}: cannot read: {error}"]
+    algo_class = _algo_class(algo)
     policy = entry.get("policy")
     policy_class = get_class_by_name(policy) if "." in str(policy) else algo_class.policy_aliases.get(policy)
     if policy_class is None:
@@ -130,7 +140,7 @@ def check_config(path: str | Path) -> list[str]:
     """Problems of a file in ``zoo_configs/`` (an empty list when it is fine).
 
     Algorithm files (``dair.yml``, ``attention_cpu.yml``, ...) are checked with :func:`check_entry`; curriculum files
-    (``curriculum*.yml``) with :func:`sb3_dair.curriculum.load_curriculum`. Needs :func:`register_algos` first.
+    (``curriculum*.yml``) with :func:`sb3_dair.curriculum.load_curriculum`.
     """
     try:
         content = read_yaml(path)

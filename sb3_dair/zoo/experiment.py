@@ -8,12 +8,24 @@ from typing import Any
 from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.utils import ALGOS
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.logger import configure
-from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_dair.callbacks import AtomicCheckpointCallback
 from sb3_dair.dair.sac import SAC
 from sb3_dair.dair.transfer import transfer
+from sb3_dair.tools.args import parse_config_strings
+from sb3_dair.tools.files import atomic_write, save_model
+from sb3_dair.tools.model_files import (
+    check_task,
+    load_replay_buffer,
+    load_zip,
+    read_raw_data,
+    remember_task,
+    saved_spaces,
+)
+from sb3_dair.zoo.config import EVALUATED_KEYS
 
 
 class ZooExperimentManager(ExperimentManager):
@@ -30,8 +42,18 @@ class ZooExperimentManager(ExperimentManager):
       replaces them, so that ``--env-kwargs n_objects:2`` keeps the rest of the task configuration (e.g. the
       CPU-sized geometry of ``zoo_configs/*_cpu.yml``);
     - gives the evaluation env the config's ``env_kwargs`` and records them in ``args.yml`` (read by
-      ``record_video``), where rl_zoo3 2.9 only uses those of the command line.
+      ``record_video``), where rl_zoo3 2.9 only uses those of the command line;
+    - never ``eval``s the config's strings (``policy_kwargs``, ``replay_buffer_class``, ``normalize``, ...): they are
+      parsed with :func:`sb3_dair.tools.args.parse_value` before rl_zoo3 would;
+    - loads ``--trained-agent`` without running its pickles (:func:`sb3_dair.tools.model_files.load_zip`; the replay
+      buffer through a restricted unpickler) unless ``trust_model``, and refuses one that records another task;
+    - writes checkpoints (with replay buffer and VecNormalize statistics) and the final model atomically, and records
+      the task in every model it saves.
+
+    :param trust_model: let SB3 unpickle ``--trained-agent`` (``python -m sb3_dair.zoo train --trust-model``)
     """
+
+    trust_model: bool = False
 
     def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
         command_line, self.env_kwargs = self.env_kwargs, {}  # keep rl_zoo3 from replacing the config's env_kwargs
@@ -43,6 +65,8 @@ class ZooExperimentManager(ExperimentManager):
         return hyperparams, saved_hyperparams
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
+        # strings rl_zoo3 would eval() are parsed safely first (it evals only values that are still strings)
+        hyperparams = parse_config_strings(hyperparams, EVALUATED_KEYS, f"{self.config or 'config'}: {self.env_name}")
         processed = super()._preprocess_hyperparams(hyperparams)
         # rl_zoo3 2.9 gives the evaluation env (EvalCallback, Optuna trials) the env_kwargs of the command line only,
         # not those of the config: its env would have the default number of objects, another observation space.
@@ -56,28 +80,62 @@ class ZooExperimentManager(ExperimentManager):
             self.args.env_kwargs = self.env_kwargs or None
         super()._save_config(saved_hyperparams)
 
+    def create_callbacks(self) -> None:
+        super().create_callbacks()
+        self.callbacks = [self._atomic(callback) for callback in self.callbacks]
+
+    @staticmethod
+    def _atomic(callback: Any) -> Any:
+        # rl_zoo3's checkpoints, written atomically and with the replay buffer and VecNormalize statistics
+        if type(callback) is not CheckpointCallback:
+            return callback
+        return AtomicCheckpointCallback(
+            callback.save_freq,
+            callback.save_path,
+            callback.name_prefix,
+            save_replay_buffer=True,
+            save_vecnormalize=True,
+            verbose=callback.verbose,
+        )
+
     def learn(self, model: BaseAlgorithm) -> None:
+        remember_task(model)  # every model saved from this run (checkpoints included) records its task
         if self.tensorboard_log is None:
             formats = ["stdout", "csv"] if self.verbose > 0 else ["csv"]
             model.set_logger(configure(self.save_path, formats))
         super().learn(model)
 
+    def save_trained_model(self, model: BaseAlgorithm) -> None:
+        print(f"Saving to {self.save_path}")
+        remember_task(model)
+        save_model(model, os.path.join(self.save_path, f"{self.env_name}.zip"))
+        if hasattr(model, "save_replay_buffer") and self.save_replay_buffer:
+            atomic_write(os.path.join(self.save_path, "replay_buffer.pkl"), model.save_replay_buffer)
+        if self.normalize:
+            statistics = model.get_vec_normalize_env()
+            assert statistics is not None
+            atomic_write(os.path.join(self.params_path, "vecnormalize.pkl"), statistics.save)
+
     def _load_pretrained_agent(self, hyperparams: dict[str, Any], env: VecEnv) -> BaseAlgorithm:
-        data, _, _ = load_from_zip_file(self.trained_agent, device="cpu", load_data=True)
-        assert data is not None
-        if not issubclass(ALGOS[self.algo], SAC) or data["observation_space"] == env.observation_space:
-            return super()._load_pretrained_agent(hyperparams, env)
-        print(f"Carrying the weights of {self.trained_agent} to {self.env_kwargs or 'the default env'}")
+        # rl_zoo3's own version unpickles the zip and the replay buffer; this one reads no pickle unless trusted
+        raw = read_raw_data(self.trained_agent)
+        observation_space, _ = saved_spaces(raw, self.trained_agent)
+        check_task(raw, env, self.trained_agent)
         kwargs = {key: value for key, value in hyperparams.items() if key not in ("policy", "policy_kwargs")}
-        model = transfer(
-            self.trained_agent,
-            env,
-            device=self.device,
-            seed=self.seed,
-            tensorboard_log=self.tensorboard_log,
-            verbose=self.verbose,
-            **kwargs,
-        )
-        if os.path.exists(os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")):
-            print("Not loading the replay buffer: its transitions have another number of objects")
+        common = dict(device=self.device, trust_model=self.trust_model, seed=self.seed, verbose=self.verbose)
+        common["tensorboard_log"] = self.tensorboard_log
+        buffer_path = os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")
+        if issubclass(ALGOS[self.algo], SAC) and observation_space != env.observation_space:
+            print(f"Carrying the weights of {self.trained_agent} to {self.env_kwargs or 'the default env'}")
+            if os.path.exists(buffer_path):
+                print("Not loading the replay buffer: its transitions have another number of objects")
+            return transfer(self.trained_agent, env, **common, **kwargs)
+        print("Loading pretrained agent")
+        model = load_zip(ALGOS[self.algo], self.trained_agent, env, **common, **kwargs)
+        if os.path.exists(buffer_path):
+            print("Loading replay buffer")
+            if self.trust_model:
+                model.load_replay_buffer(buffer_path, truncate_last_traj=self.truncate_last_trajectory)  # type: ignore
+            else:
+                load_replay_buffer(model, buffer_path, truncate_last_traj=self.truncate_last_trajectory)
         return model

@@ -11,14 +11,15 @@ import rl_zoo3.hyperparams_opt
 import rl_zoo3.train
 import rl_zoo3.utils
 from rl_zoo3.hyperparams_opt import sample_her_params, sample_td3_params
+from rl_zoo3.utils import StoreDict
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from sb3_dair.dair.sac import SAC
-from sb3_dair.maddpg import MADDPG
+from sb3_dair.tools.algorithms import zoo_algorithms
+from sb3_dair.tools.args import parse_pairs
 
-#: rl_zoo3 algorithm names added by :func:`register_algos` (SAC+MLP is rl_zoo3's own ``"sac"``). ``"attention"`` is
-#: the same class as ``"dair"``: its configs set ``dair_coef: 0.0`` (the paper's Attention baseline).
-ZOO_ALGOS: dict[str, type[BaseAlgorithm]] = {"dair": SAC, "attention": SAC, "maddpg": MADDPG}
+#: rl_zoo3 algorithm names added by :func:`register_algos` (from :data:`sb3_dair.tools.algorithms.ALGORITHMS`; SAC+MLP
+#: is rl_zoo3's own ``"sac"``). ``"attention"`` is the same class as ``"dair"``: its configs set ``dair_coef: 0.0``.
+ZOO_ALGOS: dict[str, type[BaseAlgorithm]] = zoo_algorithms()
 
 #: the modules that bound ``ALGOS`` at import time (all the same dict in rl_zoo3 2.9; updated one by one in case a
 #: later version copies it). ``rl_zoo3.enjoy`` (which needs ``requests``) and ``rl_zoo3.record_video`` bind the dict
@@ -74,14 +75,23 @@ def sample_attention_params(trial: optuna.Trial, n_actions: int, n_envs: int, ad
     return _sample_sac_family(trial, additional_args, tune_dair_coef=False)
 
 
+def _safe_store_dict(self: StoreDict, parser: Any, namespace: Any, values: Any, option_string: Any = None) -> None:
+    setattr(namespace, self.dest, parse_pairs(values, ":", option_string or self.dest))
+
+
 def register_algos() -> None:
-    """Make rl_zoo3 know ``dair``, ``attention`` and ``maddpg`` (idempotent).
+    """Make rl_zoo3 know ``dair``, ``attention`` and ``maddpg`` (idempotent), and never ``eval`` its arguments.
 
     Adds them to every ``ALGOS`` dict rl_zoo3 uses (``--algo`` choices are read from it when the parser is built, so
     call this before ``rl_zoo3.train.train()`` etc.), adds their Optuna samplers and converters, and makes
-    ``rl_zoo3.train`` build a :class:`~sb3_dair.zoo.experiment.ZooExperimentManager`.
+    ``rl_zoo3.train`` build a :class:`~sb3_dair.zoo.experiment.ZooExperimentManager`. rl_zoo3's ``StoreDict`` (the
+    parser of ``--env-kwargs``, ``-params`` / ``--hyperparams``, ``--eval-env-kwargs``), which ``eval``s each value,
+    parses them with :func:`sb3_dair.tools.args.parse_pairs` instead (rl_zoo3 has no hook for this: its action
+    class is patched in place, for every rl_zoo3 command of this process).
     """
     from sb3_dair.zoo.experiment import ZooExperimentManager
+
+    StoreDict.__call__ = _safe_store_dict  # type: ignore[method-assign]
 
     for module in _ALGOS_MODULES:
         module.ALGOS.update(ZOO_ALGOS)
