@@ -127,6 +127,8 @@ def load_model(
             )
         algo = data["algo"]
     cls = algorithm_class(algo)
+    if data["algo"] is not None and algorithm_class(data["algo"]) is not cls:
+        raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): it is a {data['algo']} model")
     if data["action_space"] != env.action_space:
         mismatch = _space_mismatch("action space", data["action_space"], env.action_space)
         raise ValueError(f"model {path} does not fit the env: {mismatch}")

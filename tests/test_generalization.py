@@ -55,10 +55,10 @@ def test_generalization_table_from_tiny_models(tmp_path, capsys):
     (tmp_path / "manifest.yml").write_text(yaml.safe_dump(manifest))
     assert main([str(tmp_path / "manifest.yml"), "-o", str(tmp_path / "out" / "table")]) == 0
     markdown = (tmp_path / "out" / "table.md").read_text()
-    lines = markdown.splitlines()
-    assert lines[0] == "| Method | 1 | 1->2 |"
-    assert lines[2].startswith("| DAIR | ") and "±" in lines[2] and "n/a" not in lines[2]
-    assert lines[3].startswith("| SAC+MLP | ") and lines[3].endswith("| n/a |")
+    cells = [[cell.strip() for cell in line.strip("|").split("|")] for line in markdown.splitlines()]
+    assert cells[0] == ["Method", "1", "1->2"]
+    assert cells[2][0] == "DAIR" and all("±" in cell for cell in cells[2][1:])
+    assert cells[3][0] == "SAC+MLP" and "±" in cells[3][1] and cells[3][2] == "n/a"
     assert markdown in capsys.readouterr().out
     with open(tmp_path / "out" / "table.csv") as file:
         rows = list(csv.DictReader(file))

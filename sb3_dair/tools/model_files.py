@@ -152,9 +152,8 @@ def saved_class(entry: Mapping[str, Any], candidates: list[type], name: str) -> 
     module = entry.get("__module__")
     known = [*candidates, *(_import(target) for target in ALLOWED_NAMES.values() if ":" in target)]
     same_module = list(dict.fromkeys(cls for cls in known if isinstance(cls, type) and cls.__module__ == module))
-    named = [
-        cls for cls in same_module if cls.__qualname__ in _class_names(entry) or cls.__doc__ == entry.get("__doc__")
-    ]
+    named = [cls for cls in same_module if cls.__qualname__ in _class_names(entry)]
+    named = named or [cls for cls in same_module if cls.__doc__ == entry.get("__doc__")]
     if len(named) == 1:
         return named[0]
     if len(same_module) == 1 and not _class_names(entry):
