@@ -21,14 +21,14 @@ from pathlib import Path
 
 import gymnasium as gym
 import torch as th
-from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
 import bimanual_gym  # noqa: F401  (registers the envs)
 from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, cpu_preset
-from sb3_dair.callbacks import BimanualMetricsCallback
+from sb3_dair.callbacks import AtomicCheckpointCallback, BimanualMetricsCallback
 from sb3_dair.evaluation import evaluate_bimanual
+from sb3_dair.tools.files import atomic_write_text, save_model
 
 
 @dataclass
@@ -40,7 +40,7 @@ class Args:
     dair_coef: float = 0.05
     embed_dim: int = 64
     seed: int = 0
-    threads: int = 2
+    num_threads: int = 2
     eval_episodes: int = 50
     output_dir: str = "outputs/dair_point_rearrange"
 
@@ -54,7 +54,7 @@ def parse_args() -> Args:
 
 def main() -> None:
     args = parse_args()
-    th.set_num_threads(args.threads)
+    th.set_num_threads(args.num_threads)
     output = Path(args.output_dir)
     env_kwargs = cpu_env_kwargs(n_objects=args.n_objects)
     env = make_vec_env(args.env_id, n_envs=args.n_envs, env_kwargs=env_kwargs, seed=args.seed)
@@ -64,18 +64,18 @@ def main() -> None:
 
     callbacks = [
         BimanualMetricsCallback(),
-        CheckpointCallback(save_freq=max(10_000 // args.n_envs, 1), save_path=str(output / "checkpoints")),
+        AtomicCheckpointCallback(save_freq=max(10_000 // args.n_envs, 1), save_path=str(output / "checkpoints")),
     ]
     start = time.perf_counter()
     model.learn(args.total_timesteps, callback=callbacks, progress_bar=True)
     minutes = (time.perf_counter() - start) / 60
-    model.save(output / "model")
+    save_model(model, output / "model.zip")  # atomically: a kill never leaves a torn model
 
     summary = evaluate_bimanual(model, gym.make(args.env_id, **env_kwargs), args.eval_episodes, seed=10_000)
     finite = {key: None if isinstance(value, float) and math.isnan(value) else value for key, value in summary.items()}
     report = {"env": args.env_id, **env_kwargs, "timesteps": args.total_timesteps, "minutes": round(minutes, 1),
               **finite}  # fmt: skip
-    (output / "metrics.json").write_text(json.dumps(report, indent=2))
+    atomic_write_text(output / "metrics.json", json.dumps(report, indent=2))
     print(f"trained {args.total_timesteps} steps in {minutes:.1f} min; model: {output / 'model.zip'}")
     print(json.dumps(report, indent=2))
 
