@@ -114,10 +114,24 @@ class BimanualEvalCallback(EvalCallback):
 class AtomicCheckpointCallback(CheckpointCallback):
     """SB3's ``CheckpointCallback`` (same arguments, same file names) writing every file atomically, the model zip
     last (:func:`sb3_dair.tools.files.save_checkpoint`): a kill during a save leaves the previous checkpoint intact
-    and no torn newest file, and a checkpoint whose zip exists has its replay buffer and VecNormalize files."""
+    and no torn newest file, and a checkpoint whose zip exists has its replay buffer and VecNormalize files.
+
+    A checkpoint due at a step is written at the end of that rollout (after the step's transition is stored; SB3's
+    callback saves before, so its replay buffer misses the transition of the step its counters include): with
+    ``train_freq=1`` that is the same step, otherwise the end of the rollout."""
+
+    def _init_callback(self) -> None:
+        super()._init_callback()
+        self._due = False
 
     def _on_step(self) -> bool:
         if self.n_calls % self.save_freq == 0:
+            self._due = True
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._due:
+            self._due = False
             path = save_checkpoint(
                 self.model,
                 self.save_path,
@@ -127,4 +141,3 @@ class AtomicCheckpointCallback(CheckpointCallback):
             )
             if self.verbose >= 2:
                 print(f"Saving checkpoint to {path}")
-        return True

@@ -397,10 +397,15 @@ def run_curriculum(
             print(f"{header}, {run.done_steps}/{stage.n_timesteps} samples done, from {run.start_from or 'scratch'}")
             args = _stage_args(algo, env_id, conf_file, env_kwargs, seed, curriculum_stage=number)
             args.trained_agent = run.start_from
+            stage_hyperparams = {
+                **(hyperparams or {}),
+                **_append_monitor(conf_file, env_id, run.folder),
+                "env_kwargs": env_kwargs,
+            }
             manager_kwargs = dict(
                 args=args, algo=algo, env_id=env_id, log_folder=str(log_folder), eval_freq=eval_freq,
-                save_freq=save_freq, hyperparams={**(hyperparams or {}), **_append_monitor(conf_file, env_id),
-                "env_kwargs": env_kwargs}, env_kwargs=env_kwargs, seed=seed, device=device, config=conf_file,
+                save_freq=save_freq, hyperparams=stage_hyperparams, env_kwargs=env_kwargs, seed=seed, device=device,
+                config=conf_file,
             )  # fmt: skip
             model, stopped, seconds = _train_stage(
                 run, manager_kwargs, verbose, progress_bar, on_stage_start, callbacks
@@ -414,10 +419,12 @@ def run_curriculum(
     return results
 
 
-def _append_monitor(conf_file: str, env_id: str) -> dict[str, Any]:
-    # a resumed stage continues its monitor.csv files (SB3's Monitor overwrites them by default)
+def _append_monitor(conf_file: str, env_id: str, folder: Path) -> dict[str, Any]:
+    # a resumed stage continues its monitor.csv files (SB3's Monitor overwrites them by default; appending to a new
+    # file would leave it without its header)
     monitor_kwargs = load_entry(conf_file, env_id).get("monitor_kwargs") or {}
-    return {"monitor_kwargs": {**monitor_kwargs, "override_existing": False}}
+    resumed = any(folder.glob("*.monitor.csv"))
+    return {"monitor_kwargs": {**monitor_kwargs, "override_existing": not resumed}}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

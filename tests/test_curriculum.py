@@ -59,13 +59,28 @@ def test_two_stages_carry_weights_and_resume(tmp_path):
     assert not (stage2 / "metrics.json").exists()
     checkpoint = latest_checkpoint(stage2)
     assert checkpoint is not None and checkpoint[1] >= 250
+    assert (stage2 / f"rl_model_replay_buffer_{checkpoint[1]}_steps.pkl").is_file()
+    logged = (stage2 / "progress.csv").read_text().splitlines()
+    monitor = (stage2 / "0.monitor.csv").read_text().splitlines()
+    (stage2 / "rl_model_999_steps.zip").write_bytes(b"")  # a torn newest checkpoint (as a kill mid-write leaves)
 
     # run again: stage 1 is skipped, stage 2 continues from its checkpoint with the remaining budget
     stage1_mtime = (stage1 / f"{ENV}.zip").stat().st_mtime
     current_stage[0] = 0
     resumed = {}
-    results = run(tmp_path, on_stage_start=lambda number, model: resumed.setdefault(number, model.num_timesteps))
+    buffers = {}
+
+    def on_resume(number, model):
+        resumed.setdefault(number, model.num_timesteps)
+        buffers[number] = model.replay_buffer.size()
+
+    results = run(tmp_path, on_stage_start=on_resume)
     assert list(resumed) == [2] and resumed[2] == checkpoint[1]
+    # the transitions before the checkpoint are back (the buffer is larger than the budget); a Ctrl-C checkpoint is
+    # written in the middle of a step, before SB3 stores that step's transition
+    assert buffers[2] == checkpoint[1] - 1
+    assert (stage2 / "progress.csv").read_text().splitlines()[: len(logged)] == logged  # earlier rows kept
+    assert (stage2 / "0.monitor.csv").read_text().splitlines()[: len(monitor)] == monitor
     assert (stage1 / f"{ENV}.zip").stat().st_mtime == stage1_mtime
     assert [result["num_timesteps"] for result in results] == [300, 300]
     assert json.loads((root / "curriculum.json").read_text())["completed"] == [1, 2]
@@ -85,3 +100,29 @@ def test_load_curriculum_and_errors(tmp_path):
         load_curriculum(path, "BimanualRearrange-v0")
     with pytest.raises(ValueError):
         Stage(n_objects=0, n_timesteps=10)
+    for bad, match in [
+        ('{n_objects: "2", n_timesteps: 10}', "n_objects must be a whole number"),
+        ("{n_objects: 1, n_timesteps: 10, success_threshold: 2}", "success_threshold"),
+    ]:
+        path.write_text(f"{ENV}:\n  stages:\n    - {bad}\n")
+        with pytest.raises(ValueError, match=match):
+            load_curriculum(path, ENV)
+    path.write_text(f"{ENV}:\n  eval_episodes: 0\n  stages:\n    - {{n_objects: 1, n_timesteps: 10}}\n")
+    with pytest.raises(ValueError, match="eval_episodes must be a whole number >= 1"):
+        load_curriculum(path, ENV)
+
+
+def test_finished_stage_is_never_retrained(tmp_path):
+    """A stage whose final model exists but whose evaluation did not finish is evaluated again, not retrained."""
+    single = Curriculum(stages=(Stage(n_objects=1, n_timesteps=150),), eval_episodes=1)
+    run_curriculum("dair", ENV, CONF, single, tmp_path, seed=0, verbose=0, hyperparams=TINY)
+    stage = tmp_path / "dair" / f"{ENV}_1"
+    (stage / "metrics.json").unlink()
+    model_bytes = (stage / f"{ENV}.zip").read_bytes()
+    started = []
+    results = run_curriculum(
+        "dair", ENV, CONF, single, tmp_path, seed=0, verbose=0, hyperparams=TINY,
+        on_stage_start=lambda number, model: started.append(number),
+    )  # fmt: skip
+    assert started == [] and (stage / f"{ENV}.zip").read_bytes() == model_bytes
+    assert results[0]["num_timesteps"] == 150 and (stage / "metrics.json").is_file()

@@ -116,7 +116,10 @@ def truncate_monitor(path: str | os.PathLike, env_steps: int) -> int:
     if len(lines) < 2:
         return 0
     head, header, rows = lines[0], lines[1], lines[2:]
-    length = header.rstrip("\n").split(",").index("l")
+    columns = next(csv.reader([header]))
+    if not head.startswith("#") or "l" not in columns:
+        raise ValueError(f"{path} is not a Monitor file (no '#' line and header with 'l')")
+    length = columns.index("l")
     kept, total = [], 0
     for row in rows:
         total += int(row.split(",")[length])

@@ -489,11 +489,14 @@ def _ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict:
 
 
 _ZooConfigLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", _ordered_dict)
+_ZooConfigLoader.add_constructor(
+    "tag:yaml.org,2002:python/tuple", lambda loader, node: tuple(loader.construct_sequence(node, deep=True))
+)
 
 
 def read_zoo_config(path: str | os.PathLike) -> dict[str, Any]:
     """rl_zoo3's ``config.yml`` of a run, read without its unsafe YAML loader (only plain values and the
-    ``OrderedDict`` it writes; any other Python tag is a ``yaml.YAMLError``)."""
+    ``OrderedDict`` and tuples it writes; any other Python tag is a ``yaml.YAMLError``)."""
     with open(path) as file:
         content = yaml.load(file, Loader=_ZooConfigLoader)
     return dict(content or {})
