@@ -35,6 +35,7 @@ import re
 import sys
 import time
 import zipfile
+from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.monitor import load_results
 
 from sb3_dair.cli import add_threads_arg, set_threads
 from sb3_dair.evaluation import evaluate_bimanual
@@ -212,21 +214,17 @@ def check_run(
     if env_id not in content:
         raise ValueError(f"{conf_file}: no entry for {env_id} (has: {sorted(content)})")
     entry = {**content[env_id], **(hyperparams or {})}
-    if problems := check_entry(algo, env_id, entry):
-        raise ValueError(f"{conf_file} with the overrides: " + "; ".join(problems))
     if entry.get("normalize"):
         raise ValueError(
             f"{conf_file}: {env_id}: normalize (VecNormalize) is not supported by the curriculum: its statistics of "
             "the objects change shape with n_objects; remove it or train the stages one by one with the zoo"
         )
-    env_kwargs = dict(entry.get("env_kwargs") or {})
-    if not isinstance(env_kwargs, dict):
-        raise ValueError(f"{conf_file}: {env_id}.env_kwargs must be a mapping")
-    for stage in curriculum.stages:
-        overlap = set(stage.env_kwargs) & {"n_objects"}
-        if overlap:
-            raise ValueError(f"stage env_kwargs must not set {sorted(overlap)}")
-    return env_kwargs
+    env_kwargs = entry.get("env_kwargs") or {}
+    for number, stage in enumerate(curriculum.stages, start=1):
+        stage_entry = {**entry, "env_kwargs": {**env_kwargs, **stage.env_kwargs, "n_objects": stage.n_objects}}
+        if problems := check_entry(algo, env_id, stage_entry):
+            raise ValueError(f"{conf_file} with the overrides, stage {number}: " + "; ".join(problems))
+    return dict(env_kwargs)
 
 
 @dataclasses.dataclass
@@ -235,25 +233,39 @@ class _StageRun:
 
     number: int
     stage: Stage
+    env_id: str
     folder: Path
     start_from: str = ""
     done_steps: int = 0
 
     @property
     def model_path(self) -> Path:
-        return self.folder / f"{self.folder.name.rsplit('_', 1)[0]}.zip"
+        return self.folder / f"{self.env_id}.zip"
 
     @property
     def metrics_path(self) -> Path:
         return self.folder / "metrics.json"
 
 
-def _resume_logs(run: _StageRun, n_envs: int) -> None:
-    # rows logged after the checkpoint belong to steps that are run again: drop them so that each is logged once
-    if run.done_steps:
-        truncate_progress(run.folder / "progress.csv", run.done_steps)
-        for monitor in run.folder.glob("*.monitor.csv"):
-            truncate_monitor(monitor, run.done_steps // n_envs)
+def _resume_logs(run: _StageRun, model: BaseAlgorithm) -> None:
+    """Continue the logs of an interrupted stage: drop the rows logged after its checkpoint (those steps are run
+    again, so each is logged once) and refill the model's episode statistics (``rollout/ep_rew_mean``,
+    ``rollout/success_rate``, :class:`StopOnSuccess`) from the episodes its monitor files keep."""
+    if not run.done_steps:
+        return
+    truncate_progress(run.folder / "progress.csv", run.done_steps)
+    monitors = list(run.folder.glob("*.monitor.csv"))
+    for monitor in monitors:
+        truncate_monitor(monitor, run.done_steps // model.n_envs)
+    if not monitors:
+        return
+    episodes = load_results(str(run.folder)).sort_values("t")
+    window = model._stats_window_size  # SB3 has no public accessor for the episode window
+    model.ep_info_buffer = deque(episodes[["r", "l", "t"]].to_dict("records")[-window:], maxlen=window)
+    if "is_success" in episodes:
+        model.ep_success_buffer = deque(episodes["is_success"].astype(bool).tolist()[-window:], maxlen=window)
+    else:
+        model.ep_success_buffer = deque(maxlen=window)
 
 
 def _train_stage(
@@ -287,7 +299,7 @@ def _train_stage(
         on_stage_start(run.number, model)
     stage = run.stage
     stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
-    _resume_logs(run, model.n_envs)
+    _resume_logs(run, model)
     model.set_logger(resumable_logger(run.folder, stdout=bool(verbose)))
     remember_task(model)
     started = time.time()
@@ -320,7 +332,7 @@ def _evaluate_stage(
     """Evaluate a stage's final model (``model``, or loaded from its zip) and write its ``metrics.json``."""
     from sb3_dair.evaluation import load_model
 
-    env = gym.make(run.folder.name.rsplit("_", 1)[0], **env_kwargs)
+    env = gym.make(run.env_id, **env_kwargs)
     if model is None:
         model, _, _ = load_model(run.model_path, env, algo="dair" if algo == "attention" else algo)
     evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
@@ -382,7 +394,7 @@ def run_curriculum(
     results: list[dict[str, Any]] = []
     previous_model = ""
     for number, stage in enumerate(curriculum.stages, start=1):
-        run = _StageRun(number, stage, root / f"{env_id}_{number}", start_from=previous_model)
+        run = _StageRun(number, stage, env_id, root / f"{env_id}_{number}", start_from=previous_model)
         header = f"[curriculum] stage {number}/{len(curriculum.stages)}: {stage.n_objects} object(s)"
         env_kwargs = {**entry_env_kwargs, **stage.env_kwargs, "n_objects": stage.n_objects}
         if run.metrics_path.exists():

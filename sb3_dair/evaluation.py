@@ -89,6 +89,20 @@ class NormalizedModel:
         return attribute
 
 
+def statistics_fit(statistics: VecNormalize, observation_space: gym.Space) -> bool:
+    """Whether VecNormalize statistics apply to ``observation_space``: the normalised keys (all of them, or those of
+    ``norm_obs_keys``) have the same spaces."""
+    if not statistics.norm_obs:
+        return True
+    if isinstance(observation_space, gym.spaces.Dict) and isinstance(statistics.observation_space, gym.spaces.Dict):
+        keys = statistics.norm_obs_keys or list(observation_space.spaces)
+        return all(
+            key in observation_space.spaces and statistics.observation_space[key] == observation_space[key]
+            for key in keys
+        )
+    return statistics.observation_space == observation_space
+
+
 def load_model(
     path: str | os.PathLike,
     env: gym.Env,
@@ -154,11 +168,11 @@ def load_model(
             raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): {error}") from error
     if statistics_path is not None:
         statistics = load_vecnormalize(statistics_path)
-        if statistics.observation_space != env.observation_space:
+        if not statistics_fit(statistics, env.observation_space):
             raise ValueError(
                 f"the VecNormalize statistics {statistics_path} are of another observation space than the env's "
                 f"({statistics.observation_space} vs {env.observation_space}): normalised inputs do not transfer to "
-                "another object count"
+                "another object count (normalise only 'robots' with norm_obs_keys to keep them transferable)"
             )
         return NormalizedModel(model, statistics), algo, transferred  # type: ignore[return-value]
     return model, algo, transferred
