@@ -116,9 +116,9 @@ class AtomicCheckpointCallback(CheckpointCallback):
     last (:func:`sb3_dair.tools.files.save_checkpoint`): a kill during a save leaves the previous checkpoint intact
     and no torn newest file, and a checkpoint whose zip exists has its replay buffer and VecNormalize files.
 
-    A checkpoint due at a step is written at the end of that rollout (after the step's transition is stored; SB3's
-    callback saves before, so its replay buffer misses the transition of the step its counters include): with
-    ``train_freq=1`` that is the same step, otherwise the end of the rollout."""
+    A checkpoint due at a step is written once that step is complete: its transition stored and its gradient steps
+    done (at the start of the next rollout, or at the end of training). SB3's callback saves in the middle of the
+    step, so its replay buffer misses the transition and its counters the updates of the step they include."""
 
     def _init_callback(self) -> None:
         super()._init_callback()
@@ -129,15 +129,22 @@ class AtomicCheckpointCallback(CheckpointCallback):
             self._due = True
         return True
 
-    def _on_rollout_end(self) -> None:
-        if self._due:
-            self._due = False
-            path = save_checkpoint(
-                self.model,
-                self.save_path,
-                self.name_prefix,
-                replay_buffer=self.save_replay_buffer,
-                vecnormalize=self.save_vecnormalize,
-            )
-            if self.verbose >= 2:
-                print(f"Saving checkpoint to {path}")
+    def _on_rollout_start(self) -> None:
+        self._save_if_due()
+
+    def _on_training_end(self) -> None:
+        self._save_if_due()
+
+    def _save_if_due(self) -> None:
+        if not self._due:
+            return
+        self._due = False
+        path = save_checkpoint(
+            self.model,
+            self.save_path,
+            self.name_prefix,
+            replay_buffer=self.save_replay_buffer,
+            vecnormalize=self.save_vecnormalize,
+        )
+        if self.verbose >= 2:
+            print(f"Saving checkpoint to {path}")

@@ -9,8 +9,13 @@
   bars.
 - ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv`` / monitor logs.
 
-Errors in the inputs (missing or corrupt model files, a model that does not fit the env, unknown env ids, bad logs)
-print one ``error:`` line and exit with status 2.
+Models are loaded without running code from the zip (``--trust-model`` opts in to SB3's pickles), with their run's
+VecNormalize statistics when they have some, and only onto the task they record (``--allow-other-task`` overrides);
+``--env-kwargs`` values are literals, never code (:mod:`sb3_dair.tools.args`). ``--num-threads`` sets torch's threads
+(``--threads``: deprecated alias).
+
+Errors in the inputs (missing or corrupt model files, a model that does not fit the env or was trained on another
+task, unknown env ids, bad logs, unsafe values) print one ``error:`` line and exit with status 2.
 """
 
 from __future__ import annotations

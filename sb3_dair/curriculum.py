@@ -51,6 +51,7 @@ from sb3_dair.evaluation import evaluate_bimanual
 from sb3_dair.tools.args import parse_pairs
 from sb3_dair.tools.files import (
     atomic_write_text,
+    remove_temporaries,
     resumable_logger,
     save_checkpoint,
     save_model,
@@ -188,7 +189,10 @@ def checkpoint_problem(path: Path) -> str | None:
 
 
 def latest_checkpoint(folder: Path) -> tuple[Path, int] | None:
-    """The newest checkpoint of ``folder`` that loads (see :func:`checkpoint_problem`), naming the ones skipped."""
+    """The newest checkpoint of ``folder`` that loads (see :func:`checkpoint_problem`), naming the ones skipped (and
+    the temporary files of writes that a kill interrupted, which are deleted)."""
+    for stale in remove_temporaries(folder) if folder.is_dir() else []:
+        print(f"[curriculum] removed {stale.name}: a write interrupted before it completed")
     for path, steps in checkpoints(folder):
         if (problem := checkpoint_problem(path)) is None:
             return path, steps
@@ -295,11 +299,11 @@ def _train_stage(
     elif run.done_steps:  # a checkpoint without replay buffer: collect learning_starts samples again first
         print(f"[curriculum] no replay buffer beside the checkpoint ({buffer.name}): it restarts empty")
         model.learning_starts += model.num_timesteps  # type: ignore[attr-defined]
+    _resume_logs(run, model)
     if on_stage_start is not None:
         on_stage_start(run.number, model)
     stage = run.stage
     stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
-    _resume_logs(run, model)
     model.set_logger(resumable_logger(run.folder, stdout=bool(verbose)))
     remember_task(model)
     started = time.time()

@@ -117,3 +117,14 @@ def test_parse_env_kwargs():
 def test_error_exit_status_in_subprocess(tmp_path):
     result = run_cli("evaluate", tmp_path / "missing.zip", *ENV_ARGS)
     assert result.returncode == 2 and result.stderr.strip().splitlines()[-1].startswith("error: model file not found")
+
+
+def test_num_threads_flag_and_its_deprecated_alias(tiny_models, capsys):
+    import torch
+
+    args = [str(tiny_models["sac"]), *ENV_ARGS, "--episodes", "1", "--no-progress"]
+    assert main(["--num-threads", "1", "evaluate", *args]) == 0 and torch.get_num_threads() == 1
+    with pytest.warns(FutureWarning, match="--threads is deprecated"):
+        assert main(["--threads", "1", "evaluate", *args]) == 0
+    assert main(["--num-threads", "0", "evaluate", *args]) == 2
+    assert "--num-threads must be >= 1" in capsys.readouterr().err

@@ -85,12 +85,13 @@ def test_sigkill_at_several_points_loses_nothing(tmp_path):
         child = start(tmp_path, kill_at_replace=2)
         child.wait(timeout=600)
         assert child.returncode == -signal.SIGKILL, child.stderr.read()[-3000:]
-        assert list(stage.glob(".rl_model_*.tmp.zip")) == []  # no torn file is left where a checkpoint is looked for
+        assert list(stage.glob(".rl_model_*.tmp.zip"))  # the kill left the zip as a temporary file, not a checkpoint
         snapshot()
     # 3. runs to the end
     child = start(tmp_path)
     _, err = child.communicate(timeout=600)
     assert child.returncode == 0, err[-3000:]
+    assert list(stage.glob(".*.tmp*")) == []  # the resume removed the interrupted writes
 
     starts = [json.loads(line) for line in (tmp_path / "starts.jsonl").read_text().splitlines()]
     assert starts[0]["num_timesteps"] == 0 and len(starts) == 4

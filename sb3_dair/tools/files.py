@@ -37,6 +37,14 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         temporary_path.unlink(missing_ok=True)
 
 
+def remove_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Delete the temporary files that writers killed before their rename left in ``folder``; returns them."""
+    stale = [path for path in Path(folder).glob(".*.tmp*") if path.is_file()]
+    for path in stale:
+        path.unlink()
+    return stale
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
     """Call ``write(temporary_path)`` and rename the result over ``path``."""
     with atomic_path(path) as temporary:
