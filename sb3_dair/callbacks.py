@@ -116,9 +116,17 @@ class AtomicCheckpointCallback(CheckpointCallback):
     last (:func:`sb3_dair.tools.files.save_checkpoint`): a kill during a save leaves the previous checkpoint intact
     and no torn newest file, and a checkpoint whose zip exists has its replay buffer and VecNormalize files.
 
+    :param log_folder: the folder of the run's ``progress.csv`` / ``*.monitor.csv``: each checkpoint records their row
+        counts so that a resume continues them exactly (``None``: no record)
+    :param kwargs: the arguments of :class:`~stable_baselines3.common.callbacks.CheckpointCallback`
+
     A checkpoint due at a step is written once that step is complete: its transition stored and its gradient steps
     done (at the start of the next rollout, or at the end of training). SB3's callback saves in the middle of the
     step, so its replay buffer misses the transition and its counters the updates of the step they include."""
+
+    def __init__(self, *args: Any, log_folder: str | None = None, **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        self.log_folder = log_folder
 
     def _init_callback(self) -> None:
         super()._init_callback()
@@ -145,6 +153,7 @@ class AtomicCheckpointCallback(CheckpointCallback):
             self.name_prefix,
             replay_buffer=self.save_replay_buffer,
             vecnormalize=self.save_vecnormalize,
+            log_folder=self.log_folder,
         )
         if self.verbose >= 2:
             print(f"Saving checkpoint to {path}")

@@ -29,6 +29,7 @@ of objects.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import json
 import re
@@ -44,7 +45,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.monitor import load_results
+from stable_baselines3.common.monitor import Monitor
 
 from sb3_dair.cli import add_threads_arg, set_threads
 from sb3_dair.evaluation import evaluate_bimanual
@@ -57,6 +58,7 @@ from sb3_dair.tools.files import (
     save_model,
     truncate_monitor,
     truncate_progress,
+    truncate_rows,
 )
 from sb3_dair.tools.model_files import load_replay_buffer, read_raw_data, remember_task
 from sb3_dair.zoo.config import load_entry, read_yaml
@@ -251,25 +253,54 @@ class _StageRun:
         return self.folder / "metrics.json"
 
 
-def _resume_logs(run: _StageRun, model: BaseAlgorithm) -> None:
-    """Continue the logs of an interrupted stage: drop the rows logged after its checkpoint (those steps are run
-    again, so each is logged once) and refill the model's episode statistics (``rollout/ep_rew_mean``,
-    ``rollout/success_rate``, :class:`StopOnSuccess`) from the episodes its monitor files keep."""
+def _cut_logs(run: _StageRun) -> None:
+    """Keep the log rows an interrupted stage's checkpoint had: those logged later belong to steps that run again,
+    so each is logged once. Done before the envs open their monitor files (they append to the files they open)."""
     if not run.done_steps:
         return
-    truncate_progress(run.folder / "progress.csv", run.done_steps)
-    monitors = list(run.folder.glob("*.monitor.csv"))
-    for monitor in monitors:
-        truncate_monitor(monitor, run.done_steps // model.n_envs)
-    if not monitors:
+    record = run.folder / f"rl_model_logs_{run.done_steps}_steps.json"
+    if record.is_file():  # the row counts at the checkpoint: exact
+        for name, rows in json.loads(record.read_text()).items():
+            if (run.folder / name).is_file():
+                truncate_rows(run.folder / name, rows)
         return
-    episodes = load_results(str(run.folder)).sort_values("t")
+    # a checkpoint written by another tool: cut by step counts
+    truncate_progress(run.folder / "progress.csv", run.done_steps)
+    n_envs = int(read_raw_data(run.start_from).get("n_envs", 1))
+    for monitor in run.folder.glob("*.monitor.csv"):
+        truncate_monitor(monitor, run.done_steps // n_envs)
+
+
+def _refill_episode_statistics(run: _StageRun, model: BaseAlgorithm) -> None:
+    """Give a resumed model the episode statistics (``rollout/ep_rew_mean``, ``rollout/success_rate``,
+    :class:`StopOnSuccess`) of the episodes its monitor files keep, and keep the monitors' clock running."""
+    monitors = sorted(run.folder.glob("*.monitor.csv"))
+    if not run.done_steps or not monitors:
+        return
+    _continue_monitor_clocks(model)
+    episodes = [row for monitor in monitors for row in _monitor_rows(monitor)]
     window = model._stats_window_size  # SB3 has no public accessor for the episode window
-    model.ep_info_buffer = deque(episodes[["r", "l", "t"]].to_dict("records")[-window:], maxlen=window)
-    if "is_success" in episodes:
-        model.ep_success_buffer = deque(episodes["is_success"].astype(bool).tolist()[-window:], maxlen=window)
-    else:
-        model.ep_success_buffer = deque(maxlen=window)
+    model.ep_info_buffer = deque(
+        ({key: float(row[key]) for key in ("r", "l", "t")} for row in episodes[-window:]), maxlen=window
+    )
+    successes = [float(row["is_success"]) for row in episodes if row.get("is_success") not in (None, "")]
+    model.ep_success_buffer = deque(successes[-window:], maxlen=window)
+
+
+def _monitor_rows(path: Path) -> list[dict[str, str]]:
+    with open(path) as file:
+        return list(csv.DictReader(line for line in file if not line.startswith("#")))
+
+
+def _continue_monitor_clocks(model: BaseAlgorithm) -> None:
+    # A Monitor continuing a file (override_existing=False) counts its times from its own start; the file's header has
+    # the first run's start: resume from there so that "t" keeps growing (rl_zoo3 envs live in this process).
+    for env in getattr(model.get_env(), "envs", []):
+        while env is not None and not isinstance(env, Monitor):
+            env = getattr(env, "env", None)
+        if env is not None and env.results_writer is not None:
+            with open(env.results_writer.file_handler.name) as file:
+                env.t_start = json.loads(file.readline()[1:])["t_start"]
 
 
 def _train_stage(
@@ -285,6 +316,7 @@ def _train_stage(
     from sb3_dair.zoo.experiment import ZooExperimentManager
 
     remaining = run.stage.n_timesteps - run.done_steps
+    _cut_logs(run)
     manager = ZooExperimentManager(
         n_timesteps=max(remaining, 1), trained_agent=run.start_from, verbose=verbose, **manager_kwargs
     )
@@ -299,7 +331,7 @@ def _train_stage(
     elif run.done_steps:  # a checkpoint without replay buffer: collect learning_starts samples again first
         print(f"[curriculum] no replay buffer beside the checkpoint ({buffer.name}): it restarts empty")
         model.learning_starts += model.num_timesteps  # type: ignore[attr-defined]
-    _resume_logs(run, model)
+    _refill_episode_statistics(run, model)
     if on_stage_start is not None:
         on_stage_start(run.number, model)
     stage = run.stage
@@ -314,7 +346,7 @@ def _train_stage(
                 remaining, callback=stage_callbacks, reset_num_timesteps=run.done_steps == 0, progress_bar=progress_bar
             )
     except KeyboardInterrupt:
-        path = save_checkpoint(model, run.folder, replay_buffer=True)
+        path = save_checkpoint(model, run.folder, replay_buffer=True, log_folder=run.folder)
         print(f"[curriculum] interrupted: checkpoint {path.name}; run again to resume")
         raise
     finally:

@@ -69,3 +69,46 @@ def test_generalization_table_from_tiny_models(tmp_path, capsys):
         ("SAC+MLP", "1->2", "0"),
     ]
     assert 0.0 <= float(rows[1]["success_mean"]) <= 1.0 and len(rows[1]["per_seed"].split()) == 2
+
+
+def test_manifest_is_checked_whole_before_any_episode(tmp_path):
+    from sb3_dair.generalization import check_manifest, generalization_table
+
+    model = tiny_model(tmp_path / "dair", 0)
+    good = {"env": ENV, "episodes": 1, "settings": ["1->1", "1->2"], "methods": {"DAIR": {"models": {1: [model]}}}}
+    for bad, match in [
+        ({"episode": 2}, "unknown manifest key"),
+        ({"episodes": 0}, "episodes must be a whole number >= 1"),
+        ({"episodes": "2"}, "episodes must be a whole number"),
+        ({"env": "NoSuchEnv-v0"}, "not a bimanual_gym env"),
+        ({"settings": ["1-2"]}, "a->b"),
+        ({"methods": {"DAIR": {"model": {1: [model]}}}}, "unknown method key"),
+        ({"methods": {"DAIR": {"models": {1: [model, str(tmp_path / "missing.zip")]}}}}, "model file not found"),
+    ]:
+        with pytest.raises((ValueError, FileNotFoundError), match=match):
+            check_manifest({**good, **bad})
+    without_env = {key: value for key, value in good.items() if key != "env"}
+    assert main_error(tmp_path, without_env) == "error: the manifest needs 'env'"
+    assert not list(tmp_path.glob("out*"))  # nothing was computed or written
+
+    tables = []
+    rows = generalization_table(good, on_cell=lambda rows: tables.append(len(rows)))
+    assert tables == [1, 2] and [row["setting"] for row in rows] == ["1", "1->2"]  # written cell by cell
+
+
+def main_error(tmp_path, manifest):
+    import subprocess
+    import sys
+
+    (tmp_path / "manifest.yml").write_text(yaml.safe_dump(manifest))
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_dair.generalization",
+        str(tmp_path / "manifest.yml"),
+        "-o",
+        str(tmp_path / "out"),
+    ]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    return result.stderr.strip().splitlines()[-1]

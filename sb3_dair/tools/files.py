@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import json
 import os
 import tempfile
 from collections.abc import Callable, Iterator
@@ -64,18 +65,49 @@ def save_model(model: BaseAlgorithm, path: str | os.PathLike) -> Path:
     return atomic_write(path, model.save)
 
 
+def _complete_rows(path: Path, header_lines: int) -> int:
+    with open(path, "rb") as file:
+        return max(file.read().count(b"\n") - header_lines, 0)
+
+
+#: header lines of the log files a checkpoint records: SB3's ``progress.csv`` and Monitor's ``*.monitor.csv``
+LOG_HEADERS = {"progress.csv": 1, "*.monitor.csv": 2}
+
+
+def log_rows(folder: str | os.PathLike) -> dict[str, int]:
+    """The number of complete rows of each log file in ``folder`` (see :data:`LOG_HEADERS`)."""
+    folder = Path(folder)
+    return {
+        path.name: _complete_rows(path, header_lines)
+        for pattern, header_lines in LOG_HEADERS.items()
+        for path in sorted(folder.glob(pattern))
+    }
+
+
+def truncate_rows(path: str | os.PathLike, rows: int) -> None:
+    """Keep the header and the first ``rows`` rows of a log file (see :data:`LOG_HEADERS`), atomically."""
+    path = Path(path)
+    header_lines = 2 if path.name.endswith("monitor.csv") else 1
+    lines = path.read_text().splitlines(keepends=True)
+    complete = [line for line in lines if line.endswith("\n")]
+    atomic_write_text(path, "".join(complete[: header_lines + rows]))
+
+
 def save_checkpoint(
     model: BaseAlgorithm,
     folder: str | os.PathLike,
     name_prefix: str = "rl_model",
     replay_buffer: bool = False,
     vecnormalize: bool = True,
+    log_folder: str | os.PathLike | None = None,
 ) -> Path:
     """Write a checkpoint with SB3's ``CheckpointCallback`` names, every file atomically, the model zip last:
-    ``<prefix>_replay_buffer_<N>_steps.pkl``, ``<prefix>_vecnormalize_<N>_steps.pkl``, ``<prefix>_<N>_steps.zip``.
+    ``<prefix>_replay_buffer_<N>_steps.pkl``, ``<prefix>_vecnormalize_<N>_steps.pkl``, ``<prefix>_logs_<N>_steps.json``
+    (the rows the run's log files have now, for a resume to continue them exactly), ``<prefix>_<N>_steps.zip``.
 
     :param replay_buffer: also save the replay buffer (off-policy algorithms)
     :param vecnormalize: also save the ``VecNormalize`` statistics when the model's env has them
+    :param log_folder: the folder of the run's ``progress.csv`` / ``*.monitor.csv`` (``None``: no log record)
     :return: the model zip
     """
     folder, steps = Path(folder), model.num_timesteps
@@ -83,6 +115,9 @@ def save_checkpoint(
         atomic_write(folder / f"{name_prefix}_replay_buffer_{steps}_steps.pkl", model.save_replay_buffer)  # type: ignore[attr-defined]
     if vecnormalize and (statistics := model.get_vec_normalize_env()) is not None:
         atomic_write(folder / f"{name_prefix}_vecnormalize_{steps}_steps.pkl", statistics.save)
+    if log_folder is not None:
+        record = json.dumps(log_rows(log_folder), indent=2)
+        atomic_write_text(folder / f"{name_prefix}_logs_{steps}_steps.json", record)
     return save_model(model, folder / f"{name_prefix}_{steps}_steps.zip")
 
 

@@ -96,6 +96,7 @@ class ZooExperimentManager(ExperimentManager):
             save_replay_buffer=True,
             save_vecnormalize=True,
             verbose=callback.verbose,
+            log_folder=callback.save_path,  # the run folder: progress.csv and the monitor files
         )
 
     def learn(self, model: BaseAlgorithm) -> None:
