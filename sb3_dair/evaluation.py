@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -158,7 +159,9 @@ def load_model(
     if transferred:
         from sb3_dair.dair.transfer import transfer
 
-        model = transfer(str(path), env, device=device, trust_model=trust_model, allow_other_task=True)
+        with warnings.catch_warnings():  # the task was checked (and warned about) above
+            warnings.filterwarnings("ignore", message=".*does not record the task")
+            model = transfer(str(path), env, device=device, trust_model=trust_model, allow_other_task=True)
     else:
         try:
             model = load_zip(cls, path, env, trust_model=trust_model, device=device)

@@ -63,7 +63,7 @@ TRUST_HINT = (
 TASK_KEY = "trained_task"
 #: pickled entries that only hold the state of an interrupted rollout: SB3 starts afresh when they are ``None``
 _ROLLOUT_STATE = ("_last_obs", "_last_original_obs", "_last_episode_starts", "ep_info_buffer", "ep_success_buffer")
-_SCHEDULES = ("lr_schedule", "learning_rate", "clip_range", "clip_range_vf", "ent_coef", "exploration_schedule")
+_SCHEDULES = ("lr_schedule", "learning_rate", "clip_range", "clip_range_vf", "exploration_schedule")
 
 
 class UntrustedModelError(ValueError):
@@ -378,12 +378,15 @@ def find_vecnormalize(
 ) -> Path | None:
     """The ``VecNormalize`` statistics of a model's run, or ``None`` when it was trained without.
 
-    :param raw: the model's raw data (its task record says whether it was trained on normalised observations)
+    :param raw: the model's raw data: its task record says whether it was trained on normalised observations (a model
+        recorded as trained on raw ones gets ``None`` whatever files lie beside it)
     :raises FileNotFoundError: the run normalised its observations but no statistics file is where they are written
     """
+    record = (raw or {}).get(TASK_KEY)
+    if isinstance(record, dict) and record.get("vec_normalize") is False:
+        return None  # trained on raw observations: a statistics file beside it belongs to another model
     candidates = vecnormalize_candidates(model_path, env_id)
     found = next((path for path in candidates if path.is_file()), None)
-    record = (raw or {}).get(TASK_KEY)
     normalized = (isinstance(record, dict) and record.get("vec_normalize")) or _zoo_normalize(Path(model_path), env_id)
     if found is None and normalized:
         raise FileNotFoundError(
