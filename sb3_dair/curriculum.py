@@ -370,7 +370,7 @@ def _evaluate_stage(
 
     env = gym.make(run.env_id, **env_kwargs)
     if model is None:
-        model, _, _ = load_model(run.model_path, env, algo="dair" if algo == "attention" else algo)
+        model, _, _ = load_model(run.model_path, env, algo=algo)
     evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
     env.close()
     metrics = {

@@ -13,7 +13,6 @@ from __future__ import annotations
 import os
 import warnings
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -31,17 +30,9 @@ from sb3_dair.tools.model_files import (
     load_vecnormalize,
     load_zip,
     read_raw_data,
+    resolve_model_path,
     saved_spaces,
 )
-
-
-def resolve_model_path(path: str | os.PathLike) -> Path:
-    """The existing zip of ``path`` (``.zip`` may be omitted, as in ``model.save``); ``FileNotFoundError`` otherwise."""
-    path = Path(path)
-    for candidate in (path, path.with_name(path.name + ".zip")):
-        if candidate.is_file():
-            return candidate
-    raise FileNotFoundError(f"model file not found: {path} (give the .zip written by model.save)")
 
 
 def read_model_data(path: str | os.PathLike) -> dict[str, Any]:

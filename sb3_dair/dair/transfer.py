@@ -8,6 +8,7 @@ task itself when the model records it) must match.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -16,7 +17,7 @@ from stable_baselines3.common.type_aliases import GymEnv
 
 from bimanual_gym.layout import EntityLayout
 from sb3_dair.dair.sac import SAC
-from sb3_dair.tools.model_files import check_task, load_zip, read_raw_data, saved_spaces
+from sb3_dair.tools.model_files import check_task, load_zip, read_raw_data, resolve_model_path, saved_spaces
 
 
 def check_transferable(
@@ -41,7 +42,7 @@ def check_transferable(
 
 
 def transfer(
-    path: str,
+    path: str | os.PathLike,
     env: GymEnv | str,
     device: str = "auto",
     trust_model: bool = False,
@@ -66,6 +67,7 @@ def transfer(
     """
     if isinstance(env, str):
         env = gym.make(env)
+    path = resolve_model_path(path)
     raw = read_raw_data(path)
     observation_space, action_space = saved_spaces(raw, path)
     check_transferable(observation_space, action_space, env.observation_space, env.action_space)

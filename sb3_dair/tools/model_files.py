@@ -70,6 +70,15 @@ class UntrustedModelError(ValueError):
     """A model file that cannot be loaded without running its pickles."""
 
 
+def resolve_model_path(path: str | os.PathLike) -> Path:
+    """The existing zip of ``path`` (``.zip`` may be omitted, as in ``model.save``); ``FileNotFoundError`` otherwise."""
+    path = Path(path)
+    for candidate in (path, path.with_name(path.name + ".zip")):
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"model file not found: {path} (give the .zip written by model.save)")
+
+
 def read_raw_data(path: str | os.PathLike) -> dict[str, Any]:
     """The JSON ``data`` of a model zip as stored (pickled entries left as text, nothing unpickled).
 
@@ -256,6 +265,7 @@ def load_zip(
 
     :param kwargs: other arguments of SB3's ``load`` (hyper-parameters overriding the saved ones, ``custom_objects``)
     """
+    path = resolve_model_path(path)
     custom_objects = dict(kwargs.pop("custom_objects", None) or {})
     if not trust_model:
         custom_objects = {**safe_custom_objects(read_raw_data(path), algo_class, env), **custom_objects}
