@@ -224,3 +224,26 @@ def test_zoo_check_runs_on_its_own(tmp_path):
     result = run("sb3_dair.zoo", "check", *files, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "2 config file(s) OK" in result.stdout
+
+
+def test_zoo_trained_agent_is_loaded_without_pickles(dair_zip, tmp_path, monkeypatch):
+    import argparse
+
+    from sb3_dair.zoo.experiment import ZooExperimentManager
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "agent").mkdir()
+    craft(dair_zip, tmp_path / "agent" / "evil.zip")
+    manager = ZooExperimentManager(
+        argparse.Namespace(), "dair", ENV, str(tmp_path / "logs"), trained_agent=str(tmp_path / "agent" / "evil.zip"),
+        config=str(ROOT / "zoo_configs" / "dair_cpu.yml"), device="cpu",
+    )  # fmt: skip
+    env = make_vec_env(ENV, n_envs=1, env_kwargs=dict(n_objects=1, max_episode_steps=8))
+    hyperparams = {"policy": "DairPolicy", "learning_starts": 20, "batch_size": 8, "buffer_size": 100}
+    model = manager._load_pretrained_agent(dict(hyperparams), env)
+    assert model.num_timesteps == 30 and not (tmp_path / "owned.txt").exists()
+    # a replay buffer beside it that names anything but buffers and arrays is refused before it is built
+    (tmp_path / "agent" / "replay_buffer.pkl").write_bytes(pickle.dumps(Owned()))
+    with pytest.raises(ValueError, match="refused"):
+        manager._load_pretrained_agent(dict(hyperparams), env)
+    assert not (tmp_path / "owned.txt").exists()

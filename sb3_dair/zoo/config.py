@@ -54,7 +54,7 @@ def constructor_parameters(cls: type) -> set[str]:
 
 def zoo_keys(algo: str) -> set[str]:
     """Every key a zoo config entry of ``algo`` may have."""
-    return (constructor_parameters(_algo_class(algo)) - {"env", "_init_setup_model"}) | ZOO_ONLY_KEYS | {"policy"}
+    return (constructor_parameters(zoo_algo_class(algo)) - {"env", "_init_setup_model"}) | ZOO_ONLY_KEYS | {"policy"}
 
 
 def config_algo(path: str | Path) -> str:
@@ -91,8 +91,9 @@ def load_entry(path: str | Path, env_id: str) -> dict[str, Any]:
     return entry
 
 
-def _algo_class(algo: str) -> type:
-    # the registry's algorithms first: they need no register_algos() (``python -m sb3_dair.zoo check`` runs without)
+def zoo_algo_class(algo: str) -> type:
+    """The class of an rl_zoo3 algorithm name: sb3_dair's registry first (no :func:`register_algos` needed, e.g. for
+    ``python -m sb3_dair.zoo check``), then rl_zoo3's ``ALGOS``."""
     from sb3_dair.tools.algorithms import ALGORITHMS
 
     return ALGORITHMS[algo].load_class() if algo in ALGORITHMS else ALGOS[algo]
@@ -114,7 +115,7 @@ def check_entry(algo: str, env_id: str, entry: dict[str, Any]) -> list[str]:
         values = {key: evaluate_value(entry[key], f"{where}.{key}") for key in EVALUATED_KEYS if key in entry}
     except (ValueError, TypeError) as error:
         return [*problems, f"{where}: cannot read: {error}"]
-    algo_class = _algo_class(algo)
+    algo_class = zoo_algo_class(algo)
     policy = entry.get("policy")
     policy_class = get_class_by_name(policy) if "." in str(policy) else algo_class.policy_aliases.get(policy)
     if policy_class is None:

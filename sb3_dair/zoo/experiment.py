@@ -6,7 +6,6 @@ import os
 from typing import Any
 
 from rl_zoo3.exp_manager import ExperimentManager
-from rl_zoo3.utils import ALGOS
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.logger import configure
@@ -25,7 +24,7 @@ from sb3_dair.tools.model_files import (
     remember_task,
     saved_spaces,
 )
-from sb3_dair.zoo.config import EVALUATED_KEYS
+from sb3_dair.zoo.config import EVALUATED_KEYS, zoo_algo_class
 
 
 class ZooExperimentManager(ExperimentManager):
@@ -126,13 +125,14 @@ class ZooExperimentManager(ExperimentManager):
         common = dict(device=self.device, trust_model=self.trust_model, seed=self.seed, verbose=self.verbose)
         common["tensorboard_log"] = self.tensorboard_log
         buffer_path = os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")
-        if issubclass(ALGOS[self.algo], SAC) and observation_space != env.observation_space:
+        algo_class = zoo_algo_class(self.algo)
+        if issubclass(algo_class, SAC) and observation_space != env.observation_space:
             print(f"Carrying the weights of {self.trained_agent} to {self.env_kwargs or 'the default env'}")
             if os.path.exists(buffer_path):
                 print("Not loading the replay buffer: its transitions have another number of objects")
             return transfer(self.trained_agent, env, **common, **kwargs)
         print("Loading pretrained agent")
-        model = load_zip(ALGOS[self.algo], self.trained_agent, env, **common, **kwargs)
+        model = load_zip(algo_class, self.trained_agent, env, **common, **kwargs)
         if os.path.exists(buffer_path):
             print("Loading replay buffer")
             if self.trust_model:
