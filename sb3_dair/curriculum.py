@@ -310,6 +310,7 @@ def _train_stage(
     progress_bar: bool,
     on_stage_start: Callable[[int, BaseAlgorithm], None] | None,
     callbacks: Sequence[BaseCallback],
+    trust_model: bool,
 ) -> tuple[BaseAlgorithm, bool, float]:
     """Train (or continue) one stage and save its final model; returns the model, whether the success threshold
     stopped it, and the training seconds."""
@@ -320,13 +321,16 @@ def _train_stage(
     manager = ZooExperimentManager(
         n_timesteps=max(remaining, 1), trained_agent=run.start_from, verbose=verbose, **manager_kwargs
     )
+    manager.trust_model = trust_model
     # rl_zoo3 has no public way to choose the run folder: the curriculum's layout sets it
     manager.save_path, manager.params_path = str(run.folder), str(run.folder / manager.env_name)
     setup = manager.setup_experiment()
     assert setup is not None
     model = setup[0]
     buffer = run.folder / f"rl_model_replay_buffer_{run.done_steps}_steps.pkl"
-    if run.done_steps and buffer.is_file():
+    if run.done_steps and buffer.is_file() and trust_model:
+        model.load_replay_buffer(buffer)  # type: ignore[attr-defined]
+    elif run.done_steps and buffer.is_file():
         load_replay_buffer(model, buffer)
     elif run.done_steps:  # a checkpoint without replay buffer: collect learning_starts samples again first
         print(f"[curriculum] no replay buffer beside the checkpoint ({buffer.name}): it restarts empty")
@@ -364,13 +368,14 @@ def _evaluate_stage(
     curriculum: Curriculum,
     seed: int,
     training: dict[str, Any],
+    trust_model: bool = False,
 ) -> dict[str, Any]:
     """Evaluate a stage's final model (``model``, or loaded from its zip) and write its ``metrics.json``."""
     from sb3_dair.evaluation import load_model
 
     env = gym.make(run.env_id, **env_kwargs)
     if model is None:
-        model, _, _ = load_model(run.model_path, env, algo=algo)
+        model, _, _ = load_model(run.model_path, env, algo=algo, trust_model=trust_model)
     evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
     env.close()
     metrics = {
@@ -400,6 +405,7 @@ def run_curriculum(
     hyperparams: dict[str, Any] | None = None,
     on_stage_start: Callable[[int, BaseAlgorithm], None] | None = None,
     callbacks: Sequence[BaseCallback] = (),
+    trust_model: bool = False,
 ) -> list[dict[str, Any]]:
     """Train the stages of ``curriculum`` one after the other, resuming where a previous call stopped.
 
@@ -417,6 +423,7 @@ def run_curriculum(
     :param hyperparams: hyper-parameters overriding the config's (rl_zoo3's ``--hyperparams``)
     :param on_stage_start: called with the (1-based) stage number and the model before the stage trains
     :param callbacks: more callbacks for every stage (besides the config's, checkpoints and ``success_threshold``)
+    :param trust_model: let SB3 unpickle the models and replay buffers the run loads (by default none is unpickled)
     :return: the metrics of every stage
     """
     from sb3_dair.zoo.registration import register_algos
@@ -438,7 +445,7 @@ def run_curriculum(
             results.append(json.loads(run.metrics_path.read_text()))
         elif run.model_path.exists() and checkpoint_problem(run.model_path) is None:
             print(f"{header}: trained before, evaluating {run.model_path}")
-            results.append(_evaluate_stage(run, None, algo, env_kwargs, curriculum, seed, {}))
+            results.append(_evaluate_stage(run, None, algo, env_kwargs, curriculum, seed, {}, trust_model))
         else:
             if (checkpoint := latest_checkpoint(run.folder)) is not None:
                 run.start_from, run.done_steps = str(checkpoint[0]), checkpoint[1]
@@ -490,6 +497,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--verbose", type=int, default=1)
     parser.add_argument("-P", "--progress", action="store_true", help="show a progress bar per stage")
     parser.add_argument("-params", "--hyperparams", nargs="+", default=[], help="overrides, e.g. batch_size:64")
+    parser.add_argument(
+        "--trust-model",
+        action="store_true",
+        help="let SB3 unpickle the models and replay buffers the run loads (runs code from them; by default none is)",
+    )
     args = parser.parse_args(argv)
     try:
         set_threads(args)
@@ -511,6 +523,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         verbose=args.verbose,
         progress_bar=args.progress,
         hyperparams=overrides,
+        trust_model=args.trust_model,
     )
     for result in results:
         success = result["evaluation"]["success_rate"]

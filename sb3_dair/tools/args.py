@@ -69,7 +69,8 @@ def _aliases() -> dict[str, str]:
     return aliases
 
 
-def _import(target: str) -> Any:
+def import_target(target: str) -> Any:
+    """The object of a ``module:attribute`` path (the values of :data:`ALLOWED_NAMES`)."""
     module, attribute = target.split(":")
     return getattr(importlib.import_module(module), attribute)
 
@@ -101,7 +102,7 @@ class _Converter:
         if dotted in _CONSTANTS:
             return _CONSTANTS[dotted]
         if dotted in _aliases():
-            return _import(_aliases()[dotted])
+            return import_target(_aliases()[dotted])
         raise self.refuse(node, "name not allowed")
 
     def __call__(self, node: ast.AST) -> Any:

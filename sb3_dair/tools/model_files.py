@@ -52,7 +52,7 @@ from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from sb3_dair.tools.args import ALLOWED_NAMES, UnsafeValueError, _import, parse_value
+from sb3_dair.tools.args import ALLOWED_NAMES, UnsafeValueError, import_target, parse_value
 
 #: how to opt in, quoted by every refusal
 TRUST_HINT = (
@@ -159,7 +159,7 @@ def _class_names(entry: Mapping[str, Any]) -> set[str]:
 def saved_class(entry: Mapping[str, Any], candidates: list[type], name: str) -> type:
     """The class among ``candidates`` (and :data:`ALLOWED_NAMES`) a pickled class entry stands for."""
     module = entry.get("__module__")
-    known = [*candidates, *(_import(target) for target in ALLOWED_NAMES.values() if ":" in target)]
+    known = [*candidates, *(import_target(target) for target in ALLOWED_NAMES.values() if ":" in target)]
     same_module = list(dict.fromkeys(cls for cls in known if isinstance(cls, type) and cls.__module__ == module))
     named = [cls for cls in same_module if cls.__qualname__ in _class_names(entry)]
     named = named or [cls for cls in same_module if cls.__doc__ == entry.get("__doc__")]
@@ -230,7 +230,7 @@ def _policy_kwargs(entry: Mapping[str, Any]) -> dict[str, Any]:
     # A dict with classes in it (activation_fn=nn.ReLU) is pickled whole; its readable copy names each class.
     reprs = {
         f"<class '{cls.__module__}.{cls.__qualname__}'>": cls
-        for cls in (_import(target) for target in ALLOWED_NAMES.values())
+        for cls in (import_target(target) for target in ALLOWED_NAMES.values())
         if isinstance(cls, type)
     }
     kwargs = {}
