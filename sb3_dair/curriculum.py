@@ -60,7 +60,9 @@ from sb3_dair.tools.files import (
     truncate_progress,
     truncate_rows,
 )
-from sb3_dair.tools.model_files import load_replay_buffer, read_raw_data, remember_task
+from sb3_dair.tools.model_files import read_raw_data
+from sb3_dair.tools.run_files import load_replay_buffer
+from sb3_dair.tools.task_record import remember_task
 from sb3_dair.zoo.config import load_entry, read_yaml
 
 
@@ -463,7 +465,7 @@ def run_curriculum(
                 config=conf_file,
             )  # fmt: skip
             model, stopped, seconds = _train_stage(
-                run, manager_kwargs, verbose, progress_bar, on_stage_start, callbacks
+                run, manager_kwargs, verbose, progress_bar, on_stage_start, callbacks, trust_model
             )
             training = {"stopped_at_threshold": stopped, "train_seconds": seconds}
             results.append(_evaluate_stage(run, model, algo, env_kwargs, curriculum, seed, training))

@@ -23,16 +23,9 @@ from tqdm import tqdm
 
 from bimanual_gym.metrics import DEFAULT_CONFLICT_DISTANCE, EpisodeMetrics, episode_metrics, summarize
 from sb3_dair.tools.algorithms import ALGORITHMS, algorithm_class, detect_algorithm
-from sb3_dair.tools.model_files import (
-    UntrustedModelError,
-    check_task,
-    find_vecnormalize,
-    load_vecnormalize,
-    load_zip,
-    read_raw_data,
-    resolve_model_path,
-    saved_spaces,
-)
+from sb3_dair.tools.model_files import UntrustedModelError, load_zip, read_raw_data, resolve_model_path, saved_spaces
+from sb3_dair.tools.run_files import find_vecnormalize, load_vecnormalize
+from sb3_dair.tools.task_record import check_task
 
 
 def read_model_data(path: str | os.PathLike) -> dict[str, Any]:
@@ -109,7 +102,7 @@ def load_model(
     with another number of objects is loaded through :func:`sb3_dair.transfer`; every other model must have been
     trained on exactly the env's observation and action spaces. A model that records another task than the env's is
     refused unless ``allow_other_task``. When the model's run normalised its observations (``VecNormalize``), the
-    statistics are found beside it (:func:`~sb3_dair.tools.model_files.find_vecnormalize`) and the returned model is
+    statistics are found beside it (:func:`~sb3_dair.tools.run_files.find_vecnormalize`) and the returned model is
     a :class:`NormalizedModel` that applies them; missing statistics are an error.
 
     :param path: the model zip

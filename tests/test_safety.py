@@ -20,7 +20,7 @@ from sb3_dair import SAC
 from sb3_dair.cli import main as cli_main
 from sb3_dair.evaluation import NormalizedModel, load_model
 from sb3_dair.tools.args import UnsafeValueError, parse_pairs, parse_value
-from sb3_dair.tools.model_files import load_vecnormalize
+from sb3_dair.tools.run_files import load_vecnormalize
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "BimanualPointRearrange-v0"

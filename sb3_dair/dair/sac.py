@@ -16,7 +16,7 @@ from torch import nn
 
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
-from sb3_dair.tools.model_files import RemembersTask
+from sb3_dair.tools.task_record import RemembersTask
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 

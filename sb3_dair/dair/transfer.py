@@ -17,7 +17,8 @@ from stable_baselines3.common.type_aliases import GymEnv
 
 from bimanual_gym.layout import EntityLayout
 from sb3_dair.dair.sac import SAC
-from sb3_dair.tools.model_files import check_task, load_zip, read_raw_data, resolve_model_path, saved_spaces
+from sb3_dair.tools.model_files import load_zip, read_raw_data, resolve_model_path, saved_spaces
+from sb3_dair.tools.task_record import check_task
 
 
 def check_transferable(

@@ -14,7 +14,7 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.td3.td3 import TD3
 
 from sb3_dair.maddpg.policies import MADDPGPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic, MultiInputPolicy
-from sb3_dair.tools.model_files import RemembersTask
+from sb3_dair.tools.task_record import RemembersTask
 
 SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
 

@@ -1,8 +1,8 @@
-"""Loading saved models without running code from the file, and the facts a model zip keeps about its training run.
+"""Loading saved models without running code from the file.
 
-**Pickles.** An SB3 zip stores some values (spaces, schedules, the policy class, buffers) as cloudpickles: loading
-such a file with ``Model.load`` runs whatever the pickle says. :func:`load_zip` instead hands SB3 a replacement for
-every pickled entry (``custom_objects``), so that no pickle in the file is ever read:
+An SB3 zip stores some values (spaces, schedules, the policy class, buffers) as cloudpickles: loading such a file with
+``Model.load`` runs whatever the pickle says. :func:`load_zip` instead hands SB3 a replacement for every pickled entry
+(``custom_objects``), so that no pickle in the file is ever read:
 
 - the observation / action spaces are rebuilt from the zip's readable description (to check that the model fits the
   env) and replaced by the env's own;
@@ -16,27 +16,16 @@ every pickled entry (``custom_objects``), so that no pickle in the file is ever 
 - anything else pickled is refused with a message naming ``--trust-model``.
 
 The weights are read by SB3 with ``torch.load(weights_only=True)``. ``trust_model=True`` (``--trust-model``) is the
-explicit opt-in to SB3's own loading, pickles included, for files one trusts.
-
-**The task.** Models saved by :class:`sb3_dair.SAC` and :class:`sb3_dair.MADDPG` (and every model trained through the
-zoo launcher or the curriculum) record the env they were trained on in their data (``trained_task``: env ID, env and
-task class, whether the env was wrapped in ``VecNormalize``); :func:`check_task` refuses to run such a model on another
-task unless ``allow_other_task=True`` (``--allow-other-task``).
-
-**VecNormalize.** :func:`find_vecnormalize` finds the statistics of the model's run where SB3's checkpoints and
-rl_zoo3 put them; :func:`load_vecnormalize` reads them through a restricted unpickler that only builds the classes
-such a file holds (``VecNormalize``, ``RunningMeanStd``, spaces, numpy arrays), so they need no trust either; and so
-does :func:`load_replay_buffer` for replay buffers (SB3's buffer classes, arrays, ``torch.device``).
+explicit opt-in to SB3's own loading, pickles included, for files one trusts. The run's other files (VecNormalize
+statistics, replay buffers) are read by :mod:`sb3_dair.tools.run_files`; the task a model records by
+:mod:`sb3_dair.tools.task_record`.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import os
-import pickle
 import re
-import warnings
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -44,23 +33,21 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_dair.tools.args import ALLOWED_NAMES, UnsafeValueError, import_target, parse_value
+from sb3_dair.tools.task_record import TASK_KEY
 
 #: how to opt in, quoted by every refusal
 TRUST_HINT = (
     "pass --trust-model (trust_model=True) to load it with SB3's pickles, only for a file you trust: "
     "unpickling can run any code"
 )
-#: the data key of the training task (see :func:`task_record`)
-TASK_KEY = "trained_task"
 #: pickled entries that only hold the state of an interrupted rollout: SB3 starts afresh when they are ``None``
 _ROLLOUT_STATE = ("_last_obs", "_last_original_obs", "_last_episode_starts", "ep_info_buffer", "ep_success_buffer")
 _SCHEDULES = ("lr_schedule", "learning_rate", "clip_range", "clip_range_vf", "exploration_schedule")
@@ -270,255 +257,3 @@ def load_zip(
     if not trust_model:
         custom_objects = {**safe_custom_objects(read_raw_data(path), algo_class, env), **custom_objects}
     return algo_class.load(path, env=env, device=device, custom_objects=custom_objects, **kwargs)
-
-
-# --- the task a model was trained on -----------------------------------------------------------------------------
-
-
-def _first_env(env: gym.Env | VecEnv) -> gym.Env | None:
-    while isinstance(env, VecEnv):
-        if hasattr(env, "envs"):  # DummyVecEnv: the env itself, in this process
-            env = env.envs[0]
-        elif hasattr(env, "venv"):
-            env = env.venv
-        else:
-            return None  # a subprocess env: the record keeps the env ID only
-    return env
-
-
-def _is_normalized(env: Any) -> bool:
-    while env is not None:
-        if isinstance(env, VecNormalize):
-            return True
-        env = getattr(env, "venv", None)
-    return False
-
-
-def task_record(env: gym.Env | VecEnv, train_freq: Any = None) -> dict[str, Any] | None:
-    """The JSON record of the task ``env`` runs: env ID, env and task classes, VecNormalize (``None`` if unknown)."""
-    if isinstance(env, VecEnv):
-        specs = env.get_attr("spec")
-        spec = specs[0] if specs else None
-    else:
-        spec = env.spec
-    first = _first_env(env)
-    unwrapped = first.unwrapped if first is not None else None
-    task = getattr(unwrapped, "task", None)
-    if spec is None and unwrapped is None:
-        return None
-    record = {
-        "env_id": None if spec is None else spec.id,
-        "env_class": None if unwrapped is None else f"{type(unwrapped).__module__}.{type(unwrapped).__qualname__}",
-        "task_class": None if task is None else f"{type(task).__module__}.{type(task).__qualname__}",
-        "vec_normalize": _is_normalized(env),
-    }
-    if isinstance(train_freq, TrainFreq):
-        record["train_freq"] = [int(train_freq.frequency), train_freq.unit.value]
-    return record
-
-
-def remember_task(model: BaseAlgorithm) -> None:
-    """Record the task of ``model.env`` in the model (saved with it, see :data:`TASK_KEY`); keeps the old record
-    when the model has no env."""
-    if model.env is not None and (record := task_record(model.env, getattr(model, "train_freq", None))):
-        setattr(model, TASK_KEY, record)
-
-
-def check_task(raw: Mapping[str, Any], env: gym.Env | VecEnv, path: Any, allow_other_task: bool = False) -> None:
-    """Refuse a model trained on another task than ``env``'s (the number of objects may differ).
-
-    :param raw: the model's raw data (:func:`read_raw_data`)
-    :param allow_other_task: run it anyway (``--allow-other-task``)
-    :raises ValueError: the model's recorded env ID or task class differs from the env's
-    """
-    saved, current = raw.get(TASK_KEY), task_record(env)
-    if not isinstance(saved, dict):
-        warnings.warn(
-            f"{path} does not record the task it was trained on (saved by an older version or by another library): "
-            "cannot check that it belongs to this env",
-            stacklevel=3,
-        )
-        return
-    if current is None:
-        return
-    differences = [
-        f"{key} {saved.get(key)!r} (env: {current[key]!r})"
-        for key in ("env_id", "task_class")
-        if saved.get(key) is not None and current[key] is not None and saved.get(key) != current[key]
-    ]
-    if differences and not allow_other_task:
-        raise ValueError(
-            f"{path} was trained on another task: {'; '.join(differences)}. Its observations have the same layout "
-            "but mean something else; pass --allow-other-task (allow_other_task=True) to run it there anyway"
-        )
-
-
-# --- VecNormalize statistics -------------------------------------------------------------------------------------
-
-_CHECKPOINT = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps$")
-
-
-def vecnormalize_candidates(model_path: str | os.PathLike, env_id: str | None = None) -> list[Path]:
-    """Where the ``VecNormalize`` statistics of a model are written, in the order they are looked for:
-    ``<stem>_vecnormalize_<N>_steps.pkl`` beside an SB3 checkpoint ``<stem>_<N>_steps.zip``, rl_zoo3's
-    ``<run>/<ENV>/vecnormalize.pkl`` (also for ``best_model.zip`` and checkpoints in the run folder) and
-    ``vecnormalize.pkl`` beside the model."""
-    path = Path(model_path)
-    folder, stem = path.parent, path.name.removesuffix(".zip")
-    candidates = []
-    if match := _CHECKPOINT.match(stem):
-        candidates.append(folder / f"{match['prefix']}_vecnormalize_{match['steps']}_steps.pkl")
-    candidates.append(folder / stem / "vecnormalize.pkl")
-    if env_id is not None:
-        candidates.append(folder / env_id / "vecnormalize.pkl")
-    candidates.append(folder / "vecnormalize.pkl")
-    return list(dict.fromkeys(candidates))
-
-
-def _zoo_normalize(model_path: Path, env_id: str | None) -> bool:
-    # rl_zoo3 writes <run>/<ENV>/config.yml with the run's hyper-parameters (normalize among them)
-    config = model_path.parent / (env_id or model_path.name.removesuffix(".zip")) / "config.yml"
-    if not config.is_file():
-        return False
-    return bool(read_zoo_config(config).get("normalize", False))
-
-
-def find_vecnormalize(
-    model_path: str | os.PathLike, raw: Mapping[str, Any] | None = None, env_id: str | None = None
-) -> Path | None:
-    """The ``VecNormalize`` statistics of a model's run, or ``None`` when it was trained without.
-
-    :param raw: the model's raw data: its task record says whether it was trained on normalised observations (a model
-        recorded as trained on raw ones gets ``None`` whatever files lie beside it)
-    :raises FileNotFoundError: the run normalised its observations but no statistics file is where they are written
-    """
-    record = (raw or {}).get(TASK_KEY)
-    if isinstance(record, dict) and record.get("vec_normalize") is False:
-        return None  # trained on raw observations: a statistics file beside it belongs to another model
-    candidates = vecnormalize_candidates(model_path, env_id)
-    found = next((path for path in candidates if path.is_file()), None)
-    normalized = (isinstance(record, dict) and record.get("vec_normalize")) or _zoo_normalize(Path(model_path), env_id)
-    if found is None and normalized:
-        raise FileNotFoundError(
-            f"{model_path} was trained on VecNormalize-d observations but its statistics are missing (looked for "
-            f"{', '.join(str(path) for path in candidates)}); copy the run's vecnormalize.pkl beside the model"
-        )
-    return found
-
-
-#: the only globals a VecNormalize pickle may name (``pickle`` builds nothing else)
-_VECNORMALIZE_GLOBALS = {
-    ("stable_baselines3.common.vec_env.vec_normalize", "VecNormalize"),
-    ("stable_baselines3.common.running_mean_std", "RunningMeanStd"),
-    ("gymnasium.spaces.dict", "Dict"),
-    ("gymnasium.spaces.box", "Box"),
-    ("collections", "OrderedDict"),
-    ("numpy", "dtype"),
-    ("numpy", "ndarray"),
-    ("numpy._core.multiarray", "_reconstruct"),
-    ("numpy._core.multiarray", "scalar"),
-    ("numpy.core.multiarray", "_reconstruct"),
-    ("numpy.core.multiarray", "scalar"),
-    ("numpy.random._pickle", "__generator_ctor"),
-    ("numpy.random._pickle", "__bit_generator_ctor"),
-    ("numpy.random._pcg64", "PCG64"),
-    ("numpy.random.bit_generator", "__pyx_unpickle_SeedSequence"),
-    ("numpy.random.bit_generator", "SeedSequence"),
-}
-
-
-#: ... and a replay buffer pickle (``save_replay_buffer``) these as well
-_REPLAY_BUFFER_GLOBALS = _VECNORMALIZE_GLOBALS | {
-    ("stable_baselines3.common.buffers", "ReplayBuffer"),
-    ("stable_baselines3.common.buffers", "DictReplayBuffer"),
-    ("stable_baselines3.her.her_replay_buffer", "HerReplayBuffer"),
-    ("stable_baselines3.her.goal_selection_strategy", "GoalSelectionStrategy"),
-    ("torch", "device"),
-    ("numpy._core.numeric", "_frombuffer"),
-    ("numpy.core.numeric", "_frombuffer"),
-}
-
-
-class _RestrictedUnpickler(pickle.Unpickler):
-    """An unpickler that builds only the listed globals (the ``pickle`` documentation's "restricting globals")."""
-
-    def __init__(self, file: Any, allowed: set[tuple[str, str]], kind: str):
-        super().__init__(file)
-        self.allowed, self.kind = allowed, kind
-
-    def find_class(self, module: str, name: str) -> Any:
-        if (module, name) not in self.allowed:
-            raise UntrustedModelError(f"a {self.kind} file does not hold {module}.{name}; refused to build it")
-        return super().find_class(module, name)
-
-
-def _restricted_load(path: str | os.PathLike, allowed: set[tuple[str, str]], kind: str) -> Any:
-    try:
-        return _RestrictedUnpickler(io.BytesIO(Path(path).read_bytes()), allowed, kind).load()
-    except (pickle.UnpicklingError, EOFError, AttributeError, TypeError, IndexError) as error:
-        raise ValueError(f"{path} is not a readable {kind} file: {error}") from error
-
-
-def load_replay_buffer(model: BaseAlgorithm, path: str | os.PathLike, truncate_last_traj: bool = True) -> None:
-    """``model.load_replay_buffer(path)`` through a restricted unpickler (only replay buffers, spaces and arrays are
-    built), so that a replay buffer file runs no code either."""
-    from stable_baselines3.common.buffers import ReplayBuffer
-    from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
-
-    buffer = _restricted_load(path, _REPLAY_BUFFER_GLOBALS, "replay buffer")
-    if not isinstance(buffer, ReplayBuffer):
-        raise ValueError(f"{path} holds a {type(buffer).__name__}, not a replay buffer")
-    if isinstance(buffer, HerReplayBuffer):
-        buffer.set_env(model.get_env())  # type: ignore[arg-type]
-        if truncate_last_traj:
-            buffer.truncate_last_trajectory()
-    buffer.device = model.device
-    model.replay_buffer = buffer  # type: ignore[attr-defined]
-
-
-def load_vecnormalize(path: str | os.PathLike, venv: VecEnv | None = None) -> VecNormalize:
-    """Read ``VecNormalize`` statistics (``VecNormalize.save``) without running code: only the classes such a file
-    holds are built. The result is in test mode (``training=False``, ``norm_reward=False``).
-
-    :param venv: the VecEnv to wrap (``None``: statistics only, for :meth:`VecNormalize.normalize_obs`)
-    :raises UntrustedModelError: the file names anything else
-    """
-    statistics = _restricted_load(path, _VECNORMALIZE_GLOBALS, "VecNormalize")
-    if not isinstance(statistics, VecNormalize):
-        raise ValueError(f"{path} holds a {type(statistics).__name__}, not VecNormalize statistics")
-    if venv is not None:
-        statistics.set_venv(venv)
-    statistics.training, statistics.norm_reward = False, False
-    return statistics
-
-
-class _ZooConfigLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that reads the ``OrderedDict`` rl_zoo3 dumps into ``config.yml`` as a dict."""
-
-
-def _ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict:
-    (pairs,) = loader.construct_sequence(node, deep=True)
-    return {key: value for key, value in pairs}
-
-
-_ZooConfigLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", _ordered_dict)
-_ZooConfigLoader.add_constructor(
-    "tag:yaml.org,2002:python/tuple", lambda loader, node: tuple(loader.construct_sequence(node, deep=True))
-)
-
-
-def read_zoo_config(path: str | os.PathLike) -> dict[str, Any]:
-    """rl_zoo3's ``config.yml`` of a run, read without its unsafe YAML loader (only plain values and the
-    ``OrderedDict`` and tuples it writes; any other Python tag is a ``yaml.YAMLError``)."""
-    with open(path) as file:
-        content = yaml.load(file, Loader=_ZooConfigLoader)
-    return dict(content or {})
-
-
-class RemembersTask:
-    """Mixin of an SB3 algorithm class whose ``save`` records the task of the model's env (:func:`remember_task`),
-    so that loaders can refuse to run the model on another task (:func:`check_task`)."""
-
-    def save(self, path: Any, exclude: Any = None, include: Any = None) -> None:
-        remember_task(self)  # type: ignore[arg-type]
-        super().save(path, exclude, include)  # type: ignore[misc]

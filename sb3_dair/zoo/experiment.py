@@ -16,14 +16,9 @@ from sb3_dair.dair.sac import SAC
 from sb3_dair.dair.transfer import transfer
 from sb3_dair.tools.args import parse_config_strings
 from sb3_dair.tools.files import atomic_write, save_model
-from sb3_dair.tools.model_files import (
-    check_task,
-    load_replay_buffer,
-    load_zip,
-    read_raw_data,
-    remember_task,
-    saved_spaces,
-)
+from sb3_dair.tools.model_files import load_zip, read_raw_data, saved_spaces
+from sb3_dair.tools.run_files import load_replay_buffer
+from sb3_dair.tools.task_record import check_task, remember_task
 from sb3_dair.zoo.config import EVALUATED_KEYS, zoo_algo_class
 
 
