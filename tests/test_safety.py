@@ -75,31 +75,35 @@ def test_parser_accepts_what_configs_use_and_refuses_code():
 
 
 @pytest.mark.parametrize(
-    "command",
+    "program",
     [
-        ["sb3_dair", "evaluate", "missing.zip", "--env", ENV, "--env-kwargs", f"x={PAYLOAD}"],
-        [
-            "sb3_dair.curriculum",
-            "--env",
-            ENV,
-            "--conf-file",
-            "c.yml",
-            "--curriculum",
-            "c.yml",
-            "-params",
-            f"x:{PAYLOAD}",
-        ],
+        ["sb3_dair.cli", "evaluate", "missing.zip", "--env", ENV, "--env-kwargs", f"x={PAYLOAD}"],
+        ["sb3_dair.curriculum", "--env", ENV, "--conf-file", "c", "--curriculum", "c", "-params", f"x:{PAYLOAD}"],
         ["sb3_dair.generalization", "manifest.yml", "--env-kwargs", f"x={PAYLOAD}"],
-        ["sb3_dair.zoo", "train", "--algo", "dair", "--env", ENV, "--env-kwargs", f"x:{PAYLOAD}"],
-        ["sb3_dair.zoo", "train", "--algo", "dair", "--env", ENV, "-params", f"x:{PAYLOAD}"],
     ],
-    ids=["cli", "curriculum", "generalization", "zoo-env-kwargs", "zoo-params"],
+    ids=["cli", "curriculum", "generalization"],
 )
-def test_payload_through_every_entry_point_runs_nothing(command, tmp_path):
+def test_payload_through_every_entry_point_runs_nothing(program, tmp_path, monkeypatch, capsys):
+    import importlib
+
+    monkeypatch.chdir(tmp_path)
     (tmp_path / "manifest.yml").write_text(f"env: {ENV}\nmethods: {{}}\n")
-    result = run(*command, cwd=tmp_path)
-    assert result.returncode != 0
-    assert "call not allowed" in result.stderr and "nothing is evaluated as code" in result.stderr
+    module, *args = program
+    assert importlib.import_module(module).main(args) == 2
+    error = capsys.readouterr().err
+    assert "call not allowed" in error and "nothing is evaluated as code" in error
+    assert not (tmp_path / "owned.txt").exists()
+
+
+def test_payload_through_the_zoo_launcher_runs_nothing(tmp_path, monkeypatch):
+    from sb3_dair.zoo.__main__ import main as zoo_main
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", list(sys.argv))
+    with pytest.raises(UnsafeValueError, match="--env-kwargs x"):  # rl_zoo3's own parser, in front of which we parse
+        zoo_main(["train", "--algo", "dair", "--env", ENV, "--env-kwargs", f"x:{PAYLOAD}"])
+    result = run("sb3_dair.zoo", "train", "--algo", "dair", "--env", ENV, "-params", f"x:{PAYLOAD}", cwd=tmp_path)
+    assert result.returncode != 0 and "call not allowed" in result.stderr
     assert not (tmp_path / "owned.txt").exists()
 
 
