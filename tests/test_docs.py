@@ -44,10 +44,7 @@ TINY_CURRICULUM_PREFIX = "docs_test_tiny_"
 
 #: commands known to fail today: prefix -> reason; a failure of one of them makes the test xfail, not fail
 #: (pytest.xfail with strict=False semantics: the test passes once the command works)
-KNOWN_FAILURES = {
-    # fixed on branch rel (`check` did not register the DAIR algorithms); remove this entry after merging it
-    "python -m sb3_dair.zoo check": "sb3_dair.zoo check raises KeyError 'dair'",
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 ZOO = r"python -m (?:sb3_dair\.zoo |rl_zoo3\.)"
 ZOO_RUN = rf"{ZOO}(?:train|enjoy|record_video)\b"

@@ -14,12 +14,13 @@ from stable_baselines3.common.utils import polyak_update
 from sb3_dair.common.utils import frozen
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
+from sb3_dair.tools.task_record import RemembersTask
 from sb3_dair.validation import check_policy_class, check_sac_arguments
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
 
 
-class SAC(sb3.SAC):
+class SAC(RemembersTask, sb3.SAC):
     """Soft Actor-Critic for ``N`` cooperating agents with Disentangled Attention Intrinsic Regularization (DAIR).
 
     Paper: "DAIR: Disentangled Attention Intrinsic Regularization for Safe and Efficient Bimanual Manipulation"
