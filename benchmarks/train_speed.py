@@ -8,7 +8,7 @@ step (forward and backward of every network; elementwise ops not counted). GFLOP
 ``fraction_of_peak`` divides by the fp32 matmul peak measured in the same run (best of a few 1024^3 matmuls).
 
     python benchmarks/train_speed.py                                  # CPU preset: 64-d, batch 256, 1 and 2 discs
-    python benchmarks/train_speed.py --threads 1 2 --n-objects 1 2    # the issue's grid
+    python benchmarks/train_speed.py --num-threads 1 2 --n-objects 1 2    # the issue's grid
     python benchmarks/train_speed.py --embed-dim 512 --batch-size 512 --steps 10 --methods dair   # paper width
 """
 
@@ -125,7 +125,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="BimanualPointRearrange-v0", help="env ID (with sb3_dair.cpu_env_kwargs)")
     parser.add_argument("--n-objects", type=int, nargs="+", default=[1, 2])
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--num-threads", type=int, nargs="+", default=[1, 2], help="torch thread counts")
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--embed-dim", type=int, default=64, help="DAIR encoder width (CPU preset: 64, paper: 512)")
@@ -145,7 +145,7 @@ def main() -> None:
     results = {
         f"{n_objects}_objects/{threads}_threads": measure(args.env, n_objects, threads, args)
         for n_objects in args.n_objects
-        for threads in args.threads
+        for threads in args.num_threads
     }
     report = {
         "env": args.env,

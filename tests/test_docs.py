@@ -64,7 +64,7 @@ BUDGET: list[tuple[str, str, str, str]] = [
     (rf"{ZOO}enjoy\b", r" --no-render", " --no-render", "no display in the tests"),
     (r"python examples/train_dair\.py", r" --total-timesteps \S+", f" --total-timesteps {TINY_STEPS}", "steps"),
     (r"python examples/train_dair\.py", r" --eval-episodes \S+", " --eval-episodes 1", "evaluation episodes"),
-    (r"python examples/train_dair\.py", r" --threads \S+", " --threads 1", "one torch thread per test process"),
+    (r"python examples/train_dair\.py", r" --num-threads \S+", " --num-threads 1", "one torch thread per test process"),
     (
         r"python -m sb3_dair\.curriculum",
         r"--curriculum (?:\S+/)?(\S+\.yml)",
@@ -293,7 +293,7 @@ def test_budget_substitutions():
     assert apply_budget(learn) == learn and apply_budget("python -m pytest -n 2") == "python -m pytest -n 2"
     chain = 'python3 -m venv .venv && . .venv/bin/activate && pip install -e ".[dev]" && python examples/train_dair.py'
     assert runnable(chain, "run") == [
-        f"python examples/train_dair.py --total-timesteps {TINY_STEPS} --eval-episodes 1 --threads 1"
+        f"python examples/train_dair.py --total-timesteps {TINY_STEPS} --eval-episodes 1 --num-threads 1"
     ]
     with pytest.raises(AssertionError, match="nosuch"):
         runnable('pip install -e ".[nosuch]" && python -V', "run")
