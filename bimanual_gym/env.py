@@ -11,7 +11,8 @@ from gymnasium import spaces
 
 from bimanual_gym.contacts import ContactMonitor
 from bimanual_gym.layout import EntityLayout
-from bimanual_gym.rewards import REWARD_TYPES, collisions_from_info, goal_distances, goal_reward
+from bimanual_gym.rewards import REWARD_TYPES, collisions_from_info, goal_distances, goal_reward, norm
+from bimanual_gym.robots.base import RobotGroup
 from bimanual_gym.scenes.base import TableScene
 from bimanual_gym.tasks.base import Task, check_count
 
@@ -21,8 +22,10 @@ class BimanualEnv(gym.Env):
 
     Observations follow :mod:`bimanual_gym.layout`; the action is the concatenation of every robot's slice in robot
     order, each in ``[-1, 1]`` (out-of-range values are clipped, like gymnasium-robotics' Fetch; actions of the wrong
-    shape or with NaN/inf raise). Episodes never terminate early: success is reported in ``info["is_success"]`` and the
-    episode is truncated after ``max_episode_steps`` (the goal-env convention that HER relies on).
+    shape or with NaN/inf raise). Episodes never terminate early: success is reported in ``info["is_success"]`` (the
+    goal-env convention that HER relies on). The env never truncates itself either: ``gym.make`` wraps it in a
+    ``TimeLimit`` of ``max_episode_steps`` steps, as gymnasium-robotics does (see :mod:`bimanual_gym.registration`);
+    wrap a directly constructed env yourself, ``TimeLimit(env, env.max_episode_steps)``.
 
     Per-step ``info`` (the signals of the paper's section 3.2 metrics):
 
@@ -34,6 +37,10 @@ class BimanualEnv(gym.Env):
     - ``gripper_distance`` (float): distance between the two end effectors (minimum over pairs for N > 2)
     - ``grippers_in_contact`` (bool): two robots' grippers touch (the collision penalised by ``collision_penalty``)
     - ``robots_in_contact`` (bool): any links of two robots touch
+    - ``robot_contact`` (N, N) bool: links of robots ``i`` and ``j`` touch (symmetric, false diagonal)
+
+    Envs pickle and deep-copy (the compiled model and data travel; the scene's ``MjSpec`` is dropped after compiling
+    and a renderer is rebuilt on the next ``render``).
 
     :param scene: an uncompiled scene
     :param task: a task built for that scene (its regions are added here)
@@ -41,7 +48,8 @@ class BimanualEnv(gym.Env):
     :param collision_penalty: subtracted from the reward on steps where the grippers touch (paper Table 3); when
         positive, ``compute_reward`` needs the step info, i.e. ``HerReplayBuffer(copy_info_dict=True)``
     :param distance_threshold: success distance between a region and its goal, m (Fetch's 5 cm by default)
-    :param max_episode_steps: episode length; ``None`` uses the task's (50 x objects in the paper)
+    :param max_episode_steps: episode length that ``gym.make`` bounds episodes by when it is not given its own
+        ``max_episode_steps``; ``None`` uses the task's (50 x objects in the paper)
     :param render_mode: ``None``, ``"rgb_array"`` or ``"human"``
     :param width: rendered image width
     :param height: rendered image height
@@ -91,12 +99,17 @@ class BimanualEnv(gym.Env):
             goal_dim=scene.goal_dim,
         )
         self.observation_space = self.layout.make_space()
-        self._slices = np.cumsum([0] + [robot.action_dim for robot in self.robots])
-        self.action_space = spaces.Box(-1.0, 1.0, (int(self._slices[-1]),), dtype=np.float32)
+        self.robot_group = RobotGroup.of(self.robots)
+        self.action_space = spaces.Box(-1.0, 1.0, (self.robot_group.action_dim,), dtype=np.float32)
         self.render_mode = render_mode
         self._renderer = None
         self._render_size = (width, height)
-        self._steps = 0
+        # Looked up once: the per-step code below runs thousands of times a second on the mass-point tasks.
+        self._required = task.required_regions
+        self._all_required = bool(self._required.all())
+        n_robots = len(self.robots)
+        # Index pairs (i < j) of robots; two robots are one pair of slices, which select without copying.
+        self._robot_pairs = (slice(0, 1), slice(1, 2)) if n_robots == 2 else np.triu_indices(n_robots, 1)
 
     # -- gymnasium API -------------------------------------------------------------------------------------------
 
@@ -105,27 +118,28 @@ class BimanualEnv(gym.Env):
         self.scene.reset_robots(self.np_random, self.task.robot_start_ok)
         self.task.reset(self.np_random)
         mujoco.mj_forward(self.model, self.data)
-        self._steps = 0
         observation = self._observation()
-        return observation, self._info(observation)
+        return observation, self._info(self._goal_distances(observation))
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         action = self._check_action(action)
-        for robot, start, stop in zip(self.robots, self._slices[:-1], self._slices[1:], strict=True):
-            robot.set_action(action[start:stop])
+        self.robot_group.set_actions(action)
         mujoco.mj_step(self.model, self.data, nstep=self.scene.n_substeps)
-        self._steps += 1
         observation = self._observation()
-        info = self._info(observation)
-        reward = float(self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info))
+        distances = self._goal_distances(observation)
+        info = self._info(distances)
+        reward = float(self._reward(distances, info))
         if self.render_mode == "human":
             self.render()
-        return observation, reward, False, self._steps >= self.max_episode_steps, info
+        return observation, reward, False, False, info
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """The step reward, vectorised over leading batch dimensions (the HER contract)."""
-        distances = goal_distances(achieved_goal, desired_goal, self.layout.goal_dim)
-        reward = goal_reward(distances, self.distance_threshold, self.reward_type, self.task.required_regions)
+        return self._reward(goal_distances(achieved_goal, desired_goal, self.layout.goal_dim), info)
+
+    def _reward(self, distances: np.ndarray, info: Any) -> np.ndarray:
+        required = None if self._all_required else self._required
+        reward = goal_reward(distances, self.distance_threshold, self.reward_type, required)
         if self.collision_penalty > 0:
             reward = reward - self.collision_penalty * collisions_from_info(info, reward.shape)
         return reward
@@ -148,6 +162,11 @@ class BimanualEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # an OpenGL context does not travel; render() makes a new one
+        return state
+
     # -- helpers ---------------------------------------------------------------------------------------------------
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
@@ -156,30 +175,33 @@ class BimanualEnv(gym.Env):
             raise ValueError(
                 f"action must have shape {self.action_space.shape} (robot slices in robot order), got {action.shape}"
             )
-        if not np.all(np.isfinite(action)):
+        if not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action}")
-        return np.clip(action, -1.0, 1.0)
+        return np.minimum(np.maximum(action, -1.0), 1.0)  # np.clip's result, without its Python-level dispatch
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {
-            "robots": np.stack([robot.state() for robot in self.robots]).astype(np.float32),
+            "robots": self.robot_group.states().astype(np.float32),
             "regions": self.task.region_states().astype(np.float32),
             "achieved_goal": self.task.achieved_goal().astype(np.float32),
             "desired_goal": self.task.desired_goal().astype(np.float32),
         }
 
-    def _info(self, observation: dict[str, np.ndarray]) -> dict[str, Any]:
-        distances = goal_distances(observation["achieved_goal"], observation["desired_goal"], self.layout.goal_dim)
+    def _goal_distances(self, observation: dict[str, np.ndarray]) -> np.ndarray:
+        return goal_distances(observation["achieved_goal"], observation["desired_goal"], self.layout.goal_dim)
+
+    def _info(self, distances: np.ndarray) -> dict[str, Any]:
         reached = distances < self.distance_threshold
-        touching, grippers_in_contact, robots_in_contact = self.contacts.read(self.data)
-        effectors = np.stack([robot.end_effector_position() for robot in self.robots])
-        pairwise = np.linalg.norm(effectors[:, None] - effectors[None], axis=-1)
+        touching, interacting, grippers_in_contact, robots_in_contact, robot_contact = self.contacts.read(self.data)
+        effectors = self.robot_group.end_effector_positions()
+        first, second = self._robot_pairs
         return {
-            "is_success": float(reached[self.task.required_regions].all()),
+            "is_success": float((reached if self._all_required else reached[self._required]).all()),
             "goal_reached": reached,
             "gripper_region_contact": touching,
-            "interacting": touching.any(axis=1),
-            "gripper_distance": float(pairwise[np.triu_indices(len(self.robots), 1)].min()),
+            "interacting": interacting,
+            "gripper_distance": float(np.minimum.reduce(norm(effectors[first] - effectors[second]))),
             "grippers_in_contact": grippers_in_contact,
             "robots_in_contact": robots_in_contact,
+            "robot_contact": robot_contact,
         }

@@ -29,6 +29,16 @@ def stiff_contact(timestep: float) -> dict:
 SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 
 
+def _translates_only(model: mujoco.MjModel, body: int) -> bool:
+    """Whether every joint between ``body`` and the world is a slide joint (the body can translate, never rotate)."""
+    while body > 0:
+        start, count = model.body_jntadr[body], model.body_jntnum[body]
+        if any(model.jnt_type[joint] != SLIDE for joint in range(start, start + count)):
+            return False
+        body = model.body_parentid[body]
+    return True
+
+
 class Region(ABC):
     """A reference point on a body that robots manipulate and that has a goal.
 
@@ -56,6 +66,8 @@ class Region(ABC):
         self.site = model.site(self.name).id
         self.body = model.site_bodyid[self.site]
         self.geom_ids = np.array([model.geom(name).id for name in self.contact_geom_names()], dtype=int)
+        #: no joint between the body and the world rotates it (so the body's angular velocity is exactly zero)
+        self.translates_only = _translates_only(model, self.body)
 
     def position(self) -> np.ndarray:
         """The achieved goal of this region, shape ``(goal_dim,)``."""

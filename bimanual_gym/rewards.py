@@ -11,12 +11,16 @@ REWARD_TYPES = ("sparse", "informative", "dense")
 COLLISION_KEY = "grippers_in_contact"
 
 
+def norm(vectors: np.ndarray) -> np.ndarray:
+    """Euclidean norms over the last axis: ``np.linalg.norm(vectors, axis=-1)``, the same operations without its
+    Python-level argument handling (it costs more than the arithmetic on the few vectors of one env step)."""
+    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
+
+
 def goal_distances(achieved_goal: np.ndarray, desired_goal: np.ndarray, goal_dim: int) -> np.ndarray:
     """Per-region Euclidean distances ``(..., M)`` between flat goal vectors ``(..., M * goal_dim)``."""
-    achieved = np.asarray(achieved_goal, dtype=np.float64)
-    desired = np.asarray(desired_goal, dtype=np.float64)
-    delta = (achieved - desired).reshape(*achieved.shape[:-1], -1, goal_dim)
-    return np.linalg.norm(delta, axis=-1)
+    delta = np.subtract(achieved_goal, desired_goal, dtype=np.float64)  # both cast to float64 first
+    return norm(delta.reshape(*delta.shape[:-1], -1, goal_dim))
 
 
 def goal_reward(
@@ -28,14 +32,14 @@ def goal_reward(
 
     :param required: ``(M,)`` bool mask of the regions whose goals define success; ``None``: all of them
     """
-    reached = distances < distance_threshold
-    required = np.ones(distances.shape[-1], dtype=bool) if required is None else required
-    if reward_type == "sparse":
-        return reached[..., required].all(axis=-1).astype(np.float64)
     if reward_type == "informative":
-        return reached.sum(axis=-1).astype(np.float64)
+        return (distances < distance_threshold).sum(axis=-1).astype(np.float64)
+    if required is not None:
+        distances = distances[..., required]
+    if reward_type == "sparse":
+        return (distances < distance_threshold).all(axis=-1).astype(np.float64)
     if reward_type == "dense":
-        return -distances[..., required].sum(axis=-1)
+        return -distances.sum(axis=-1)
     raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
 
 

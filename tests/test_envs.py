@@ -237,3 +237,79 @@ def test_layout_rejects_foreign_spaces():
     with pytest.raises(ValueError, match="exactly the keys"):
         EntityLayout.from_space(gym.spaces.Box(-1, 1, (3,)))
     assert bimanual_gym.OBSERVATION_KEYS == ("robots", "regions", "achieved_goal", "desired_goal")
+
+
+def episode_length(env, limit=1000):
+    env.reset(seed=0)
+    for step in range(1, limit + 1):
+        if env.step(env.action_space.sample())[3]:
+            return step
+    raise AssertionError("the episode never ended")
+
+
+@pytest.mark.parametrize("max_episode_steps", [7, 130])
+def test_gym_make_max_episode_steps_in_both_directions(max_episode_steps):
+    # shorter and longer than the task's 100 steps: gym.make's argument decides, and the spec and the env say so
+    env = gym.make("BimanualPointRearrange-v0", max_episode_steps=max_episode_steps)
+    assert env.spec.max_episode_steps == env.unwrapped.max_episode_steps == max_episode_steps
+    assert episode_length(env) == max_episode_steps
+
+
+def test_registered_length_follows_the_task():
+    env = gym.make("BimanualPointRearrange-v0", n_objects=3, steps_per_object=4)
+    assert env.spec.max_episode_steps == env.unwrapped.max_episode_steps == 12
+    assert episode_length(env) == 12
+    assert episode_length(gym.make(env.spec)) == 12  # a spec round trip keeps the length
+    shorter = gym.make("BimanualPointRearrange-v0", n_objects=3, steps_per_object=4, max_episode_steps=5)
+    assert episode_length(shorter) == 5
+
+
+def test_env_never_truncates_itself():
+    env = gym.make("BimanualPointRearrange-v0", n_objects=1, steps_per_object=2).unwrapped
+    env.reset(seed=0)
+    assert not any(env.step(env.action_space.sample())[3] for _ in range(5))  # the TimeLimit of gym.make does it
+
+
+@pytest.mark.parametrize(("env_id", "n_objects"), [(env_id, None) for env_id in ENV_IDS])
+def test_envs_pickle_and_deepcopy(env_id, n_objects):
+    import copy
+    import pickle
+
+    import cloudpickle
+
+    env = make(env_id, n_objects)
+    env.reset(seed=5)
+    env.action_space.seed(5)
+    actions = [env.action_space.sample() for _ in range(3)]
+    copies = [pickle.loads(pickle.dumps(env)), cloudpickle.loads(cloudpickle.dumps(env)), copy.deepcopy(env)]
+    for action in actions:
+        observation, reward, _, _, info = env.step(action)
+        for clone in copies:  # each copy continues exactly where the original was, on its own MuJoCo data
+            clone_observation, clone_reward, _, _, clone_info = clone.step(action)
+            assert clone_reward == reward and clone_info["is_success"] == info["is_success"]
+            for key in observation:
+                np.testing.assert_array_equal(clone_observation[key], observation[key])
+    assert copies[0].unwrapped.data is not env.unwrapped.data
+
+
+def run_python(code):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+
+
+def test_import_is_light_and_quiet():
+    # the observation contract and the registration load no physics engine; making a Fetch env prints nothing
+    result = run_python(
+        "import sys\n"
+        "import bimanual_gym.layout\n"
+        "assert 'mujoco' not in sys.modules, 'bimanual_gym.layout imported mujoco'\n"
+        "import bimanual_gym\n"
+        "assert 'mujoco' not in sys.modules and 'gymnasium_robotics' not in sys.modules\n"
+        "import gymnasium as gym\n"
+        "gym.make('BimanualRearrange-v0').reset(seed=0)\n"
+        "assert 'gymnasium_robotics' not in sys.modules\n"
+        "print(bimanual_gym.BimanualEnv.__name__)\n"
+    )
+    assert result.stdout.strip() == "BimanualEnv" and result.stderr == ""

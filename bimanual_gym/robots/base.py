@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from itertools import pairwise
 
 import mujoco
 import numpy as np
@@ -64,3 +66,44 @@ class Robot(ABC):
     @abstractmethod
     def place(self, target: np.ndarray) -> None:
         """Start moving the end effector to ``target`` during the reset settling phase (see the scene)."""
+
+    @classmethod
+    def group(cls, robots: Sequence[Robot]) -> RobotGroup:
+        """The robots of a scene (all of this class, bound) as one :class:`RobotGroup`; subclasses whose per-step work
+        is a few array gathers return a vectorised group."""
+        return RobotGroup(robots)
+
+
+class RobotGroup:
+    """All robots of a scene, driven and read with one call per env step each.
+
+    This base loops over the robots. A vectorised subclass must compute exactly what the loop does (the same
+    floating-point operations on the same values), only for all robots at once.
+
+    :param robots: the bound robots, in action order
+    """
+
+    def __init__(self, robots: Sequence[Robot]) -> None:
+        self.robots = list(robots)
+        bounds = np.cumsum([0] + [robot.action_dim for robot in self.robots]).tolist()
+        self.action_slices = [slice(start, stop) for start, stop in pairwise(bounds)]
+        self.action_dim = bounds[-1]
+
+    @staticmethod
+    def of(robots: Sequence[Robot]) -> RobotGroup:
+        """The fastest group for ``robots``: their class's own when they all share one, else the loop."""
+        classes = {type(robot) for robot in robots}
+        return classes.pop().group(robots) if len(classes) == 1 else RobotGroup(robots)
+
+    def set_actions(self, action: np.ndarray) -> None:
+        """Apply the joint action (validated and clipped), each robot its slice."""
+        for robot, part in zip(self.robots, self.action_slices, strict=True):
+            robot.set_action(action[part])
+
+    def states(self) -> np.ndarray:
+        """Entity states ``(N, state_dim)``."""
+        return np.array([robot.state() for robot in self.robots])
+
+    def end_effector_positions(self) -> np.ndarray:
+        """End-effector world positions ``(N, 3)``."""
+        return np.array([robot.end_effector_position() for robot in self.robots])

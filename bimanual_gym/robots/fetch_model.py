@@ -9,12 +9,22 @@ gripper-finger position actuators exactly as the Fetch task files declare them.
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
-import gymnasium_robotics
 import mujoco
 
-FETCH_ASSETS = Path(gymnasium_robotics.__file__).parent / "envs" / "assets"
+
+def _fetch_assets() -> Path:
+    # find_spec locates the installed package without running its __init__, which registers (and warns about) every
+    # gymnasium-robotics env.
+    spec = importlib.util.find_spec("gymnasium_robotics")
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError("the Fetch scenes read gymnasium-robotics' Fetch model files: pip install gymnasium-robotics")
+    return Path(next(iter(spec.submodule_search_locations))) / "envs" / "assets"
+
+
+FETCH_ASSETS = _fetch_assets()
 
 _FIXED_PREFIX = "robot0:"
 

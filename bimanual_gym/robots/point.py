@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 
-from bimanual_gym.robots.base import Robot
+from bimanual_gym.robots.base import Robot, RobotGroup
 
 
 class PointMass(Robot):
@@ -64,7 +66,7 @@ class PointMass(Robot):
         self.body = model.body(self.prefix + "point").id
 
     def set_action(self, action: np.ndarray) -> None:
-        self.data.ctrl[self.actuators] = self.data.qpos[self.qpos] + action * self.position_scale
+        _drive(self.data, self.qpos, self.actuators, action, self.position_scale)
 
     def place(self, target: np.ndarray) -> None:
         # A point is teleported: nothing else is moving during the reset, so there is nothing to settle.
@@ -76,4 +78,42 @@ class PointMass(Robot):
         return self.data.xpos[self.body].copy()
 
     def state(self) -> np.ndarray:
-        return np.concatenate([self.data.qpos[self.qpos], self.data.qvel[self.dof] * self.control_dt])
+        return _states(self.data, self.qpos, self.dof, self.control_dt)
+
+    @classmethod
+    def group(cls, robots: Sequence[Robot]) -> RobotGroup:
+        return PointGroup(robots)
+
+
+# One formula for one point (index arrays (2,)) and for a group (index arrays (N, 2)).
+def _drive(data: mujoco.MjData, qpos: np.ndarray, actuators: np.ndarray, action: np.ndarray, scale: float) -> None:
+    data.ctrl[actuators] = data.qpos[qpos] + action * scale
+
+
+def _states(data: mujoco.MjData, qpos: np.ndarray, dof: np.ndarray, control_dt: float) -> np.ndarray:
+    return np.concatenate([data.qpos[qpos], data.qvel[dof] * control_dt], axis=-1)
+
+
+class PointGroup(RobotGroup):
+    """Mass points driven and read with one array operation for all of them (the mass-point tasks' steps are short
+    enough that a Python loop over the robots is a visible share of them)."""
+
+    def __init__(self, robots: Sequence[PointMass]) -> None:
+        super().__init__(robots)
+        first = robots[0]
+        if len({(robot.control_dt, robot.position_scale) for robot in robots}) != 1:
+            raise ValueError("the mass points of one group must share control_dt and position_scale")
+        self.data, self.control_dt, self.position_scale = first.data, first.control_dt, first.position_scale
+        self.qpos = np.array([robot.qpos for robot in robots])
+        self.dof = np.array([robot.dof for robot in robots])
+        self.actuators = np.array([robot.actuators for robot in robots])
+        self.bodies = np.array([robot.body for robot in robots])
+
+    def set_actions(self, action: np.ndarray) -> None:
+        _drive(self.data, self.qpos, self.actuators, action.reshape(self.qpos.shape), self.position_scale)
+
+    def states(self) -> np.ndarray:
+        return _states(self.data, self.qpos, self.dof, self.control_dt)
+
+    def end_effector_positions(self) -> np.ndarray:
+        return self.data.xpos[self.bodies]

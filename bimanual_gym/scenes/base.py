@@ -125,6 +125,8 @@ class TableScene(ABC):
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Compile the scene, bind robots and regions, and record the robots' home configuration."""
         self.model = self.spec.compile()
+        # The spec has done its job, and it would stop the env from pickling or deep-copying (MjSpec does neither).
+        self.spec = None
         self.data = mujoco.MjData(self.model)
         for robot in self.robots:
             robot.bind(self.model, self.data)

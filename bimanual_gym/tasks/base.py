@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -62,13 +63,31 @@ class Task(ABC):
         return np.ones(len(self.regions), dtype=bool)
 
     def achieved_goal(self) -> np.ndarray:
-        return np.concatenate([region.position() for region in self.regions])
+        """Every region's position (its site's), in region order, flat ``(M * goal_dim,)``."""
+        return self.regions[0].data.site_xpos[self._region_sites, : self.scene.goal_dim].ravel()
+
+    @cached_property
+    def _region_sites(self) -> np.ndarray:
+        return np.array([region.site for region in self.regions])
 
     def desired_goal(self) -> np.ndarray:
         return self.goals.ravel()
 
     def region_states(self) -> np.ndarray:
+        """Every region's state ``(M, state_dim)``, in region order."""
+        bodies = self._translating_bodies
+        if bodies is not None:
+            # A body that only translates has an angular velocity of exactly zero, so every point of it moves with the
+            # linear part of its cvel: the value mj_objectVelocity returns for the site, read for all regions at once.
+            return self.regions[0].data.cvel[bodies, 3:5] * self.regions[0].control_dt
         return np.stack([region.state() for region in self.regions])
+
+    @cached_property
+    def _translating_bodies(self) -> np.ndarray | None:
+        """The regions' bodies when every region is planar and its body only translates, else ``None``."""
+        if all(region.planar and region.translates_only for region in self.regions):
+            return np.array([region.body for region in self.regions])
+        return None
 
 
 class ObjectsTask(Task):
