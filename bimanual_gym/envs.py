@@ -20,6 +20,7 @@ class BimanualRearrangeEnv(BimanualEnv):
 
     :param n_objects: number of blocks
     :param steps_per_object: episode length per block unless ``max_episode_steps`` is given (paper: 50)
+    :param n_robots: number of robots (the Fetch scene has 2; the mass-point scene 2 to 4)
     :param scene_kwargs: table and reset-sampling geometry, see :class:`FetchTableScene`
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """
@@ -30,10 +31,11 @@ class BimanualRearrangeEnv(BimanualEnv):
         self,
         n_objects: int = 2,
         steps_per_object: int = 50,
+        n_robots: int = 2,
         scene_kwargs: dict[str, Any] | None = None,
         **kwargs: Any,
     ) -> None:
-        scene = self.scene_class(**(scene_kwargs or {}))
+        scene = self.scene_class(n_robots=n_robots, **(scene_kwargs or {}))
         super().__init__(scene, Rearrange(scene, n_objects, steps_per_object), **kwargs)
 
 
@@ -60,10 +62,12 @@ class BimanualStackTowerEnv(BimanualEnv):
 
 
 class BimanualPointRearrangeEnv(BimanualRearrangeEnv):
-    """Two mass points push ``n_objects`` discs to their goals on a walled plane: the CPU-cheap Rearrange.
+    """Two (to four) mass points push ``n_objects`` discs to their goals on a walled plane: the CPU-cheap Rearrange.
 
     :param n_objects: number of discs
     :param steps_per_object: episode length per disc unless ``max_episode_steps`` is given
+    :param n_robots: number of mass points, 2 to 4 (robots 2 and 3 at the table's short ends, see
+        :class:`PointTableScene`)
     :param scene_kwargs: table and reset-sampling geometry, see :class:`PointTableScene`
     :param kwargs: reward, success and rendering options, see :class:`BimanualEnv`
     """

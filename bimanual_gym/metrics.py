@@ -5,6 +5,10 @@
   in ``untouched_episodes`` and left out of the mean, never reported as 0 or 50 %.
 - Conflict rate: the share of steps whose ``gripper_distance`` is below ``conflict_distance``. Beyond the paper, the
   share of steps with real robot-robot contact (``robots_in_contact``) is reported as ``contact_rate``.
+- N robots (the mass-point scene takes 2 to 4): domination is the most active robot's share (``1/N`` is evenly
+  shared); a conflict step has *some pair* of end effectors closer than ``conflict_distance`` (``gripper_distance``
+  is the smallest pairwise distance); a contact step has any two robots touching. With two robots these are the
+  paper's definitions.
 - Finish steps: the first step (1-based) at which ``is_success`` holds, over successful episodes only (an episode is
   successful when ``is_success`` holds at its last step). The success rate is reported beside them.
 

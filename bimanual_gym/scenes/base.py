@@ -34,10 +34,11 @@ def palette_rgba(index: int, alpha: float = 1.0) -> tuple[float, float, float, f
 class TableScene(ABC):
     """Two robots facing each other across a ``table_size`` table centred at the world origin.
 
-    Robot ``i`` stands on the long side at ``y = (-1)^(i+1) * ...`` (robot 0 at negative ``y``). On reset each end
-    effector's projection on the table is sampled uniformly in a ``gripper_init_size`` square centred
-    ``gripper_init_offset`` from the table centre on its robot's side, at the fixed height ``gripper_init_height`` above
-    the table (paper appendix A). Objects and goals are sampled in a ``object_radius`` circle around the centre.
+    Robots 0 and 1 stand on the long sides, robot 0 at negative ``y``. On reset each end effector's projection on the
+    table is sampled uniformly in a ``gripper_init_size`` square centred ``gripper_init_offset`` from the table centre
+    on its robot's side, at the fixed height ``gripper_init_height`` above the table (paper appendix A). Objects and
+    goals are sampled in a ``object_radius`` circle around the centre. Scenes that take more robots
+    (``max_robots > 2``) place robots 2 and 3 at the short ends (see :class:`PointTableScene`).
 
     Subclasses choose the robots, the object type and the physics step.
 
@@ -46,6 +47,7 @@ class TableScene(ABC):
     :param gripper_init_offset: distance from the table centre to the centre of that square along y, m
     :param gripper_init_height: gripper start height above the table top, m
     :param object_radius: radius of the circle in which objects and goals are sampled, m
+    :param n_robots: number of robots, 2 to ``max_robots``
     """
 
     timestep: float
@@ -54,6 +56,8 @@ class TableScene(ABC):
     goal_dim: int
     #: centre-to-centre distance below which two sampled objects (or goals) would overlap
     min_object_separation: float
+    #: the most robots this scene places around its table
+    max_robots: int = 2
 
     def __init__(
         self,
@@ -62,7 +66,13 @@ class TableScene(ABC):
         gripper_init_offset: float = 0.2,
         gripper_init_height: float = 0.12,
         object_radius: float = 0.2,
+        n_robots: int = 2,
     ) -> None:
+        integer = isinstance(n_robots, int | np.integer) and not isinstance(n_robots, bool)
+        if not integer or not 2 <= n_robots <= self.max_robots:
+            more = "" if self.max_robots > 2 else " (the Fetch scenes have two arms; the mass-point ones up to 4)"
+            raise ValueError(f"n_robots must be an integer in [2, {self.max_robots}]{more}, got {n_robots!r}")
+        self.n_robots = int(n_robots)
         for name, value in (
             ("gripper_init_size", gripper_init_size),
             ("gripper_init_height", gripper_init_height),
@@ -153,14 +163,18 @@ class TableScene(ABC):
         side = -1.0 if index == 0 else 1.0
         return np.array([0.0, side * self.gripper_init_offset, self.table_top + self.gripper_init_height])
 
+    def gripper_start_size(self, index: int) -> float:
+        """Side of robot ``index``'s start square."""
+        return self.gripper_init_size
+
     def reset_robots(self, rng: np.random.Generator, accept: Callable[[np.ndarray], bool] | None = None) -> None:
         """Restore the home pose and move each end effector to a fresh sample of its start square (resampled until
         ``accept(position)`` holds, for tasks with fixed obstacles in the square)."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self._home_qpos
         mujoco.mj_forward(self.model, self.data)
-        half = self.gripper_init_size / 2
         for index, robot in enumerate(self.robots):
+            half = self.gripper_start_size(index) / 2
             for _ in range(1000):
                 target = self.gripper_start_centre(index)
                 target[:2] += rng.uniform(-half, half, size=2)

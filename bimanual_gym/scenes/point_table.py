@@ -22,8 +22,13 @@ class PointTableScene(TableScene):
     contact with the bodies (they move on slide joints), which keeps each step to a handful of analytic sphere
     contacts. 5 ms physics step, 8 substeps: the same 40 ms control period as the Fetch scene.
 
-    :param kwargs: table and reset-sampling geometry, see :class:`TableScene`; the start squares default to 30 cm
-        centred 17.5 cm from the centre line and must lie inside the walls
+    With ``n_robots`` 3 or 4, robot 2 stands at the ``-x`` end of the table and robot 3 at the ``+x`` end. Their start
+    squares are centred on the ``x`` axis against the end walls, ``gripper_init_size`` wide or narrower: each stays
+    two point radii clear of the long-side squares, so no two points can start overlapping (defaults: 27.5 cm squares
+    centred 33.75 cm from the centre).
+
+    :param kwargs: table and reset-sampling geometry and ``n_robots`` (2 to 4), see :class:`TableScene`; the start
+        squares default to 30 cm centred 17.5 cm from the centre line and must lie inside the walls
     """
 
     timestep = 0.005
@@ -34,6 +39,8 @@ class PointTableScene(TableScene):
     disc_radius = 0.03
     min_object_separation = 0.07
     wall_thickness = 0.02
+    max_robots = 4
+    robot_rgba = ((0.1, 0.1, 0.1, 1.0), (0.6, 0.6, 0.6, 1.0), (0.35, 0.2, 0.1, 1.0), (0.1, 0.25, 0.35, 1.0))
     # Points are teleported on reset (see PointMass.place): nothing needs settling.
     home_settle_steps = 0
     reset_settle_steps = 0
@@ -54,15 +61,33 @@ class PointTableScene(TableScene):
                 f"gripper_init_size / 2 <= {half_y:.3f} m, gripper_init_size / 2 <= {half_x:.3f} m (half the table "
                 f"minus the point radius) and gripper_init_offset - gripper_init_size / 2 >= {self.point_radius} m"
             )
+        if self.n_robots > 2 and self._end_square()[1] <= 0:
+            raise ValueError(
+                f"the table ({self.table_size[0]} m long) leaves no room for start squares at its ends beside the "
+                f"{self.gripper_init_size} m squares of robots 0 and 1: lower gripper_init_size or n_robots"
+            )
 
     def make_robots(self) -> list[Robot]:
         return [
-            PointMass(f"robot{i}", self.disc_radius, self.point_radius, self.control_dt, rgba)
-            for i, rgba in enumerate(((0.1, 0.1, 0.1, 1.0), (0.6, 0.6, 0.6, 1.0)))
+            PointMass(f"robot{i}", self.disc_radius, self.point_radius, self.control_dt, self.robot_rgba[i])
+            for i in range(self.n_robots)
         ]
 
+    def _end_square(self) -> tuple[float, float]:
+        """Centre distance from the table centre along x and side of the start squares of robots 2 and 3."""
+        wall = self.table_size[0] / 2 - self.point_radius
+        near = self.gripper_init_size / 2 + 2 * self.point_radius  # clear of the long-side squares
+        size = min(self.gripper_init_size, wall - near)
+        return wall - size / 2, size
+
     def gripper_start_centre(self, index: int) -> np.ndarray:
-        return super().gripper_start_centre(index)[:2]
+        if index < 2:
+            return super().gripper_start_centre(index)[:2]
+        distance, _ = self._end_square()
+        return np.array([-distance if index == 2 else distance, 0.0])
+
+    def gripper_start_size(self, index: int) -> float:
+        return self.gripper_init_size if index < 2 else self._end_square()[1]
 
     def _add_table(self) -> None:
         world = self.spec.worldbody
