@@ -4,13 +4,16 @@
 
 ``--n-objects`` applies to the tasks with a variable number of objects; the others have their fixed regions.
 
-Prints one JSON object. The physics limit is ``1 / (n_substeps x raw mj_step time)`` of the same model; all numbers
-come from one run, so compare the ratios, not the absolute speeds (shared machines are noisy).
+Prints one JSON object. The physics limit is ``1 / (n_substeps x raw mj_step time)`` of the same model, measured on a
+copy of the env's MuJoCo data from the states the env visits; env and physics timings alternate in short chunks
+(resets included on the env side, as in training), so a load change on a shared machine hits both alike. Compare the
+ratios, not the absolute speeds.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import time
 
@@ -22,24 +25,32 @@ import bimanual_gym
 from bimanual_gym.registration import OBJECT_COUNT_IDS
 
 
-def env_steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> float:
+def speeds(env: gym.Env, n_substeps: int, steps: int, chunk: int = 25, seed: int = 0) -> tuple[float, float]:
+    """``(env steps per second, physics limit in env steps per second)``, measured in alternating chunks."""
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    actions = [env.action_space.sample() for _ in range(steps)]
-    start = time.perf_counter()
-    for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+    inner = env.unwrapped
+    env_time = physics_time = 0.0
+    for _ in range(steps // chunk):
+        actions = [env.action_space.sample() for _ in range(chunk)]
+        start = time.perf_counter()
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        env_time += time.perf_counter() - start
+        physics = copy.copy(inner.data)  # the state the env reached, stepped without the env
+        start = time.perf_counter()
+        for _ in range(chunk * n_substeps):
+            mujoco.mj_step(inner.model, physics)
+        physics_time += time.perf_counter() - start
+    done = steps // chunk * chunk
+    return done / env_time, done / physics_time
 
 
-def physics_limit(model: mujoco.MjModel, data: mujoco.MjData, n_substeps: int, steps: int) -> float:
-    data = mujoco.MjData(model) if data is None else data
-    start = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-    return steps / (time.perf_counter() - start) / n_substeps
+def entry(speed: float, limit: float) -> dict[str, float]:
+    return {"steps_per_s": round(speed, 1), "physics_limit_steps_per_s": round(limit, 1),
+            "fraction_of_physics_limit": round(speed / limit, 3)}  # fmt: skip
 
 
 def main() -> None:
@@ -52,21 +63,13 @@ def main() -> None:
     for env_id in bimanual_gym.ENV_IDS:
         kwargs = {"n_objects": args.n_objects} if env_id in OBJECT_COUNT_IDS else {}
         env = gym.make(env_id, **kwargs)
-        speed = env_steps_per_second(env, args.steps)
-        inner = env.unwrapped
-        limit = physics_limit(inner.model, inner.data, inner.scene.n_substeps, 20 * args.steps)
-        results[env_id] = {"steps_per_s": round(speed, 1), "physics_limit_steps_per_s": round(limit, 1),
-                           "fraction_of_physics_limit": round(speed / limit, 3)}  # fmt: skip
+        results[env_id] = entry(*speeds(env, env.unwrapped.scene.n_substeps, args.steps))
     fetch = gym.make("FetchPickAndPlace-v4")
-    speed = env_steps_per_second(fetch, args.steps)
-    inner = fetch.unwrapped
-    limit = physics_limit(inner.model, inner.data, inner.n_substeps, 20 * args.steps)
-    results["FetchPickAndPlace-v4"] = {"steps_per_s": round(speed, 1), "physics_limit_steps_per_s": round(limit, 1),
-                                       "fraction_of_physics_limit": round(speed / limit, 3)}  # fmt: skip
+    results["FetchPickAndPlace-v4"] = entry(*speeds(fetch, fetch.unwrapped.n_substeps, args.steps))
     reference = results["FetchPickAndPlace-v4"]["steps_per_s"]
-    for entry in results.values():
-        entry["speed_vs_FetchPickAndPlace"] = round(entry["steps_per_s"] / reference, 3)
-    speed = {env_id: entry["steps_per_s"] for env_id, entry in results.items()}
+    for result in results.values():
+        result["speed_vs_FetchPickAndPlace"] = round(result["steps_per_s"] / reference, 3)
+    speed = {env_id: result["steps_per_s"] for env_id, result in results.items()}
     ratios = {
         "point_vs_fetch_rearrange": round(speed["BimanualPointRearrange-v0"] / speed["BimanualRearrange-v0"], 2),
         "point_vs_fetch_push_door": round(speed["BimanualPointPushDoor-v0"] / speed["BimanualPushDoor-v0"], 2),

@@ -25,19 +25,23 @@ class ContactMonitor:
 
     def __init__(self, model: mujoco.MjModel, robots: Sequence[Robot], regions: Sequence[Region]) -> None:
         self.n_robots, self.n_regions = len(robots), len(regions)
-        n_geoms = model.ngeom
-        # Per ordered geom pair: the flat (robot, region) cell of gripper_region_contact it sets, or -1.
-        self.touch_cell = np.full((n_geoms, n_geoms), -1, dtype=np.intp)
+        n, m, n_geoms = self.n_robots, self.n_regions, model.ngeom
+        self.n_geoms = n_geoms
+        # Per ordered geom pair: the flat (robot, region) cell of gripper_region_contact it sets. Pairs that set nothing
+        # point at a spare last cell, so a step marks every contact without first filtering the pairs.
+        self.touch_cell = np.full((n_geoms, n_geoms), n * m, dtype=np.intp)
         for i, robot in enumerate(robots):
-            for m, region in enumerate(regions):
+            for k, region in enumerate(regions):
                 grippers, objects = np.ix_(robot.gripper_geom_ids, region.geom_ids)
-                self.touch_cell[grippers, objects] = self.touch_cell[objects.T, grippers.T] = i * self.n_regions + m
-        # Per ordered geom pair: the flat (i, j) cell of the robot pair matrix, or -1; and whether both are grippers.
-        self.robot_cell = np.full((n_geoms, n_geoms), -1, dtype=np.intp)
+                self.touch_cell[grippers, objects] = self.touch_cell[objects.T, grippers.T] = i * m + k
+        # Per ordered geom pair of two robots' links: the flat cells (i, j) and (j, i) of robot_contact (else the spare
+        # cell), and whether both geoms are grippers.
+        self.robot_cells = np.full((2, n_geoms, n_geoms), n * n, dtype=np.intp)
         self.gripper_pair = np.zeros((n_geoms, n_geoms), dtype=bool)
-        for i, j in combinations(range(self.n_robots), 2):
+        for i, j in combinations(range(n), 2):
             a, b = np.ix_(robots[i].geom_ids, robots[j].geom_ids)
-            self.robot_cell[a, b], self.robot_cell[b.T, a.T] = i * self.n_robots + j, j * self.n_robots + i
+            self.robot_cells[0][a, b] = self.robot_cells[1][b.T, a.T] = i * n + j
+            self.robot_cells[1][a, b] = self.robot_cells[0][b.T, a.T] = j * n + i
             a, b = np.ix_(robots[i].gripper_geom_ids, robots[j].gripper_geom_ids)
             self.gripper_pair[a, b] = self.gripper_pair[b.T, a.T] = True
 
@@ -48,16 +52,13 @@ class ContactMonitor:
         if data.ncon == 0:  # most steps of the mass-point tasks
             return np.zeros((n, m), dtype=bool), np.zeros(n, dtype=bool), False, False, np.zeros((n, n), dtype=bool)
         geoms = data.contact.geom[: data.ncon]
-        first, second = geoms[:, 0], geoms[:, 1]
-        touching = np.zeros(n * m, dtype=bool)
-        cells = self.touch_cell[first, second]
-        touching[cells[cells >= 0]] = True
-        touching = touching.reshape(n, m)
-        robot_contact = np.zeros(n * n, dtype=bool)
-        cells = self.robot_cell[first, second]
-        between_robots = cells >= 0
-        robot_contact[cells[between_robots]] = True
-        robot_contact = robot_contact.reshape(n, n)
-        robot_contact |= robot_contact.T
-        grippers = bool(self.gripper_pair[first, second].any())
-        return touching, touching.any(axis=1), grippers, bool(between_robots.any()), robot_contact
+        # One flat, contiguous pair index: indexing the tables with the strided int32 columns costs several times more.
+        pairs = geoms[:, 0] * self.n_geoms + geoms[:, 1]
+        touching = np.zeros(n * m + 1, dtype=bool)
+        touching[self.touch_cell.ravel()[pairs]] = True
+        touching = touching[:-1].reshape(n, m)
+        robot_contact = np.zeros(n * n + 1, dtype=bool)
+        robot_contact[self.robot_cells.reshape(2, -1)[:, pairs]] = True
+        robot_contact = robot_contact[:-1].reshape(n, n)
+        grippers = bool(self.gripper_pair.ravel()[pairs].any())
+        return touching, touching.any(axis=1), grippers, bool(robot_contact.any()), robot_contact

@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from bimanual_gym.contacts import ContactMonitor
 from bimanual_gym.layout import EntityLayout
-from bimanual_gym.rewards import REWARD_TYPES, collisions_from_info, goal_distances, goal_reward, norm
+from bimanual_gym.rewards import REWARD_TYPES, collisions_from_info, goal_distances, norm, reward_from_reached
 from bimanual_gym.robots.base import RobotGroup
 from bimanual_gym.scenes.base import TableScene
 from bimanual_gym.tasks.base import Task, check_count
@@ -128,18 +128,19 @@ class BimanualEnv(gym.Env):
         observation = self._observation()
         distances = self._goal_distances(observation)
         info = self._info(distances)
-        reward = float(self._reward(distances, info))
+        reward = float(self._reward(info["goal_reached"], distances, info))
         if self.render_mode == "human":
             self.render()
         return observation, reward, False, False, info
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
         """The step reward, vectorised over leading batch dimensions (the HER contract)."""
-        return self._reward(goal_distances(achieved_goal, desired_goal, self.layout.goal_dim), info)
+        distances = goal_distances(achieved_goal, desired_goal, self.layout.goal_dim)
+        return self._reward(distances < self.distance_threshold, distances, info)
 
-    def _reward(self, distances: np.ndarray, info: Any) -> np.ndarray:
+    def _reward(self, reached: np.ndarray, distances: np.ndarray, info: Any) -> np.ndarray:
         required = None if self._all_required else self._required
-        reward = goal_reward(distances, self.distance_threshold, self.reward_type, required)
+        reward = reward_from_reached(reached, distances, self.reward_type, required)
         if self.collision_penalty > 0:
             reward = reward - self.collision_penalty * collisions_from_info(info, reward.shape)
         return reward

@@ -9,9 +9,12 @@ velocity x dt (3), angular velocity x dt (3). Planar regions (mass-point scenes)
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+
+from bimanual_gym.views import DataViews, flat_index
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 
@@ -51,7 +54,6 @@ class Region(ABC):
         self.name, self.rgba, self.planar = name, rgba, planar
         self.goal_dim = 2 if planar else 3
         self.state_dim = 2 if planar else 10
-        self._velocity = np.zeros(6)
 
     @abstractmethod
     def attach(self, spec: mujoco.MjSpec) -> None:
@@ -74,18 +76,53 @@ class Region(ABC):
         return self.data.site_xpos[self.site, : self.goal_dim].copy()
 
     def state(self) -> np.ndarray:
-        """The rest of the region's entity state, shape ``(state_dim,)``."""
-        velocity = self._velocity
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.site, velocity, 0)
-        if self.planar:
-            return velocity[3:5] * self.control_dt
-        quat = self.data.xquat[self.body]
-        quat = -quat if quat[0] < 0 else quat  # q and -q are the same rotation
-        return np.concatenate([quat, velocity[3:] * self.control_dt, velocity[:3] * self.control_dt])
+        """The rest of the region's entity state, shape ``(state_dim,)`` (the env reads all regions at once through a
+        :class:`RegionReader`)."""
+        return RegionReader([self]).states()[0]
 
     def set_position(self, position: np.ndarray) -> None:
         """Place the region at rest at ``position`` (reset only)."""
         raise NotImplementedError(f"{type(self).__name__} is placed by its task, not by position")
+
+
+class RegionReader:
+    """Reads the states of bound regions, all at once: the formula of :meth:`Region.state` for every row.
+
+    :param regions: bound regions sharing one kind (all planar or all 3-D) and one control period
+    """
+
+    def __init__(self, regions: Sequence[Region]) -> None:
+        first = regions[0]
+        if len({(region.planar, region.control_dt) for region in regions}) != 1:
+            raise ValueError("the regions read together must all be planar or all 3-D, with one control period")
+        self.model, self.views = first.model, DataViews(first.data)
+        self.planar, self.control_dt = first.planar, first.control_dt
+        self.sites = [region.site for region in regions]
+        bodies = [region.body for region in regions]
+        self.quats = flat_index(bodies, range(4), 4)
+        # A body that only translates has an angular velocity of exactly zero, so every point of it moves with the
+        # linear part of its cvel: the value mj_objectVelocity returns for the site, read without one call per region.
+        self.planar_velocities = (
+            flat_index(bodies, range(3, 5), 6) if self.planar and all(r.translates_only for r in regions) else None
+        )
+        self.velocity = np.zeros((len(regions), 6))
+
+    def states(self) -> np.ndarray:
+        """``(M, state_dim)``: planar regions: linear velocity x dt (2); 3-D regions: orientation quaternion with
+        ``w >= 0`` (4), linear velocity x dt (3), angular velocity x dt (3)."""
+        views, dt, velocity = self.views, self.control_dt, self.velocity
+        if self.planar_velocities is not None:
+            return views.cvel_flat[self.planar_velocities] * dt
+        for row, site in enumerate(self.sites):
+            mujoco.mj_objectVelocity(self.model, views.data, mujoco.mjtObj.mjOBJ_SITE, site, velocity[row], 0)
+        if self.planar:
+            return velocity[:, 3:5] * dt
+        quats = views.xquat_flat[self.quats]
+        states = np.empty((len(self.sites), 10))
+        states[:, :4] = np.where(quats[:, :1] < 0, -quats, quats)  # q and -q are the same rotation
+        states[:, 4:7] = velocity[:, 3:] * dt
+        states[:, 7:] = velocity[:, :3] * dt
+        return states
 
 
 class FreeBlock(Region):

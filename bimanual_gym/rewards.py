@@ -32,14 +32,19 @@ def goal_reward(
 
     :param required: ``(M,)`` bool mask of the regions whose goals define success; ``None``: all of them
     """
+    return reward_from_reached(distances < distance_threshold, distances, reward_type, required)
+
+
+def reward_from_reached(
+    reached: np.ndarray, distances: np.ndarray, reward_type: str, required: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`goal_reward` given ``reached = distances < distance_threshold`` (the env's step has it already)."""
     if reward_type == "informative":
-        return (distances < distance_threshold).sum(axis=-1).astype(np.float64)
-    if required is not None:
-        distances = distances[..., required]
+        return reached.sum(axis=-1).astype(np.float64)
     if reward_type == "sparse":
-        return (distances < distance_threshold).all(axis=-1).astype(np.float64)
+        return (reached if required is None else reached[..., required]).all(axis=-1).astype(np.float64)
     if reward_type == "dense":
-        return -distances.sum(axis=-1)
+        return -(distances if required is None else distances[..., required]).sum(axis=-1)
     raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
 
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 
-from bimanual_gym.robots.base import Robot
+from bimanual_gym.robots.base import Robot, RobotGroup
 from bimanual_gym.robots.fetch_model import ARM_JOINTS, BASE_OFFSET, FINGER_JOINTS, GRIPPER_BODIES, fetch_robot_spec
+from bimanual_gym.views import DataViews, flat_index
 
 GRIPPER_LOCKS = (None, "open", "closed")
 
@@ -87,16 +90,10 @@ class FetchArm(Robot):
         )
         # Identity relative pose: the gripper frame is driven onto the mocap frame (as gymnasium-robotics does).
         model.eq_data[weld, :10] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0]
-        self._velocity = np.zeros(6)
+        self._indices = _Indices([self])
 
     def set_action(self, action: np.ndarray) -> None:
-        data = self.data
-        data.mocap_pos[self.mocap_id] = data.xpos[self.gripper_body] + action[:3] * self.position_scale
-        data.mocap_quat[self.mocap_id] = self.gripper_quat
-        if self.gripper_lock is None:
-            data.ctrl[self.finger_actuators] = data.qpos[self.finger_qpos] + action[3]
-        else:
-            data.ctrl[self.finger_actuators] = _FINGER_OPEN if self.gripper_lock == "open" else 0.0
+        _drive(self._indices, action[None])
 
     def place(self, target: np.ndarray) -> None:
         # The weld drives gripper_link (not the grip site) onto the mocap; the site sits 2 cm below the link.
@@ -109,16 +106,74 @@ class FetchArm(Robot):
         return self.data.site_xpos[self.grip_site].copy()
 
     def state(self) -> np.ndarray:
-        data = self.data
-        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self.grip_site, self._velocity, 0)
-        dt = self.control_dt
-        return np.concatenate(
-            [
-                data.qpos[self.arm_qpos],
-                data.qvel[self.arm_dof] * dt,
-                data.site_xpos[self.grip_site],
-                self._velocity[3:] * dt,
-                data.qpos[self.finger_qpos],
-                data.qvel[self.finger_dof] * dt,
-            ]
-        )
+        return _states(self._indices)[0]
+
+    @classmethod
+    def group(cls, robots: Sequence[Robot]) -> RobotGroup:
+        return FetchGroup(robots)
+
+
+class _Indices:
+    """Everything the per-step formulas below read, for one or several arms (one row per arm)."""
+
+    def __init__(self, arms: Sequence[FetchArm]) -> None:
+        first = arms[0]
+        if len({(arm.control_dt, arm.gripper_lock) for arm in arms}) != 1:
+            raise ValueError("the Fetch arms of one group must share control_dt and gripper_lock")
+        self.model, self.views = first.model, DataViews(first.data)
+        self.control_dt, self.gripper_lock = first.control_dt, first.gripper_lock
+        self.sites = [arm.grip_site for arm in arms]
+        self.mocaps = np.array([arm.mocap_id for arm in arms])
+        self.quats = np.array([arm.gripper_quat for arm in arms])
+        self.links = flat_index([arm.gripper_body for arm in arms], range(3), 3)
+        self.grips = flat_index(self.sites, range(3), 3)
+        self.arm_qpos, self.arm_dof = np.array([a.arm_qpos for a in arms]), np.array([a.arm_dof for a in arms])
+        self.finger_qpos = np.array([arm.finger_qpos for arm in arms])
+        self.finger_dof = np.array([arm.finger_dof for arm in arms])
+        self.finger_actuators = np.array([arm.finger_actuators for arm in arms])
+        self.velocity = np.zeros((len(arms), 6))
+
+
+# One formula for one arm and for a group (rows of ``index`` and of ``actions``).
+def _drive(index: _Indices, actions: np.ndarray) -> None:
+    views = index.views
+    views.mocap_pos[index.mocaps] = views.xpos_flat[index.links] + actions[:, :3] * FetchArm.position_scale
+    views.mocap_quat[index.mocaps] = index.quats
+    if index.gripper_lock is None:
+        views.ctrl[index.finger_actuators] = views.qpos[index.finger_qpos] + actions[:, 3:4]
+    else:
+        views.ctrl[index.finger_actuators] = _FINGER_OPEN if index.gripper_lock == "open" else 0.0
+
+
+def _states(index: _Indices) -> np.ndarray:
+    views, dt, velocity = index.views, index.control_dt, index.velocity
+    for row, site in enumerate(index.sites):
+        mujoco.mj_objectVelocity(index.model, views.data, mujoco.mjtObj.mjOBJ_SITE, site, velocity[row], 0)
+    n_arm, n_finger = index.arm_qpos.shape[1], index.finger_qpos.shape[1]
+    grip = 2 * n_arm
+    states = np.empty((len(index.sites), FetchArm.state_dim))
+    states[:, :n_arm] = views.qpos[index.arm_qpos]
+    states[:, n_arm:grip] = views.qvel[index.arm_dof] * dt
+    states[:, grip : grip + 3] = views.site_xpos_flat[index.grips]
+    states[:, grip + 3 : grip + 6] = velocity[:, 3:] * dt
+    states[:, grip + 6 : grip + 6 + n_finger] = views.qpos[index.finger_qpos]
+    states[:, grip + 6 + n_finger :] = views.qvel[index.finger_dof] * dt
+    return states
+
+
+class FetchGroup(RobotGroup):
+    """Fetch arms driven and read with one array operation per field for all of them (their grip-site velocities still
+    take one ``mj_objectVelocity`` call each)."""
+
+    def __init__(self, robots: Sequence[FetchArm]) -> None:
+        super().__init__(robots)
+        self.index = _Indices(robots)
+
+    def set_actions(self, action: np.ndarray) -> None:
+        _drive(self.index, action.reshape(len(self.robots), FetchArm.action_dim))
+
+    def states(self) -> np.ndarray:
+        return _states(self.index)
+
+    def end_effector_positions(self) -> np.ndarray:
+        return self.index.views.site_xpos_flat[self.index.grips]

@@ -8,6 +8,9 @@ import mujoco
 import numpy as np
 
 from bimanual_gym.robots.base import Robot, RobotGroup
+from bimanual_gym.views import DataViews, flat_index
+
+MjArrays = mujoco.MjData | DataViews
 
 
 class PointMass(Robot):
@@ -85,12 +88,13 @@ class PointMass(Robot):
         return PointGroup(robots)
 
 
-# One formula for one point (index arrays (2,)) and for a group (index arrays (N, 2)).
-def _drive(data: mujoco.MjData, qpos: np.ndarray, actuators: np.ndarray, action: np.ndarray, scale: float) -> None:
+# One formula for one point (index arrays (2,)) and for a group (index arrays (N, 2)); ``data`` is an MjData or
+# its DataViews.
+def _drive(data: MjArrays, qpos: np.ndarray, actuators: np.ndarray, action: np.ndarray, scale: float) -> None:
     data.ctrl[actuators] = data.qpos[qpos] + action * scale
 
 
-def _states(data: mujoco.MjData, qpos: np.ndarray, dof: np.ndarray, control_dt: float) -> np.ndarray:
+def _states(data: MjArrays, qpos: np.ndarray, dof: np.ndarray, control_dt: float) -> np.ndarray:
     return np.concatenate([data.qpos[qpos], data.qvel[dof] * control_dt], axis=-1)
 
 
@@ -103,17 +107,17 @@ class PointGroup(RobotGroup):
         first = robots[0]
         if len({(robot.control_dt, robot.position_scale) for robot in robots}) != 1:
             raise ValueError("the mass points of one group must share control_dt and position_scale")
-        self.data, self.control_dt, self.position_scale = first.data, first.control_dt, first.position_scale
+        self.views, self.control_dt, self.position_scale = DataViews(first.data), first.control_dt, first.position_scale
         self.qpos = np.array([robot.qpos for robot in robots])
         self.dof = np.array([robot.dof for robot in robots])
         self.actuators = np.array([robot.actuators for robot in robots])
-        self.bodies = np.array([robot.body for robot in robots])
+        self.effectors = flat_index([robot.body for robot in robots], range(3), 3)
 
     def set_actions(self, action: np.ndarray) -> None:
-        _drive(self.data, self.qpos, self.actuators, action.reshape(self.qpos.shape), self.position_scale)
+        _drive(self.views, self.qpos, self.actuators, action.reshape(self.qpos.shape), self.position_scale)
 
     def states(self) -> np.ndarray:
-        return _states(self.data, self.qpos, self.dof, self.control_dt)
+        return _states(self.views, self.qpos, self.dof, self.control_dt)
 
     def end_effector_positions(self) -> np.ndarray:
-        return self.data.xpos[self.bodies]
+        return self.views.xpos_flat[self.effectors]

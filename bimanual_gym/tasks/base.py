@@ -8,8 +8,9 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
-from bimanual_gym.regions import Region
+from bimanual_gym.regions import Region, RegionReader
 from bimanual_gym.scenes.base import TableScene, palette_rgba
+from bimanual_gym.views import DataViews, flat_index
 
 
 def check_count(name: str, value: object, minimum: int = 1) -> int:
@@ -64,30 +65,27 @@ class Task(ABC):
 
     def achieved_goal(self) -> np.ndarray:
         """Every region's position (its site's), in region order, flat ``(M * goal_dim,)``."""
-        return self.regions[0].data.site_xpos[self._region_sites, : self.scene.goal_dim].ravel()
+        return self._views.site_xpos_flat[self._goal_index]
 
     @cached_property
-    def _region_sites(self) -> np.ndarray:
-        return np.array([region.site for region in self.regions])
+    def _views(self) -> DataViews:
+        return DataViews(self.regions[0].data)
+
+    @cached_property
+    def _goal_index(self) -> np.ndarray:
+        sites = [region.site for region in self.regions]
+        return flat_index(sites, range(self.scene.goal_dim), 3).ravel()
 
     def desired_goal(self) -> np.ndarray:
         return self.goals.ravel()
 
     def region_states(self) -> np.ndarray:
         """Every region's state ``(M, state_dim)``, in region order."""
-        bodies = self._translating_bodies
-        if bodies is not None:
-            # A body that only translates has an angular velocity of exactly zero, so every point of it moves with the
-            # linear part of its cvel: the value mj_objectVelocity returns for the site, read for all regions at once.
-            return self.regions[0].data.cvel[bodies, 3:5] * self.regions[0].control_dt
-        return np.stack([region.state() for region in self.regions])
+        return self._reader.states()
 
     @cached_property
-    def _translating_bodies(self) -> np.ndarray | None:
-        """The regions' bodies when every region is planar and its body only translates, else ``None``."""
-        if all(region.planar and region.translates_only for region in self.regions):
-            return np.array([region.body for region in self.regions])
-        return None
+    def _reader(self) -> RegionReader:
+        return RegionReader(self.regions)
 
 
 class ObjectsTask(Task):
