@@ -119,7 +119,7 @@ class BimanualEnv(gym.Env):
         self.task.reset(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         observation = self._observation()
-        return observation, self._info(self._goal_distances(observation))
+        return observation, self._info(observation)
 
     def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
         action = self._check_action(action)
@@ -127,7 +127,7 @@ class BimanualEnv(gym.Env):
         mujoco.mj_step(self.model, self.data, nstep=self.scene.n_substeps)
         observation = self._observation()
         distances = self._goal_distances(observation)
-        info = self._info(distances)
+        info = self._info(observation, distances)
         reward = float(self._reward(info["goal_reached"], distances, info))
         if self.render_mode == "human":
             self.render()
@@ -191,7 +191,9 @@ class BimanualEnv(gym.Env):
     def _goal_distances(self, observation: dict[str, np.ndarray]) -> np.ndarray:
         return goal_distances(observation["achieved_goal"], observation["desired_goal"], self.layout.goal_dim)
 
-    def _info(self, distances: np.ndarray) -> dict[str, Any]:
+    def _info(self, observation: dict[str, np.ndarray], distances: np.ndarray | None = None) -> dict[str, Any]:
+        if distances is None:
+            distances = self._goal_distances(observation)
         reached = distances < self.distance_threshold
         touching, interacting, grippers_in_contact, robots_in_contact, robot_contact = self.contacts.read(self.data)
         effectors = self.robot_group.end_effector_positions()
