@@ -176,7 +176,7 @@ class BimanualEnv(gym.Env):
             raise ValueError(
                 f"action must have shape {self.action_space.shape} (robot slices in robot order), got {action.shape}"
             )
-        if not np.isfinite(action).all():
+        if not np.logical_and.reduce(np.isfinite(action)):
             raise ValueError(f"action must be finite, got {action}")
         return np.minimum(np.maximum(action, -1.0), 1.0)  # np.clip's result, without its Python-level dispatch
 
@@ -199,7 +199,7 @@ class BimanualEnv(gym.Env):
         effectors = self.robot_group.end_effector_positions()
         first, second = self._robot_pairs
         return {
-            "is_success": float((reached if self._all_required else reached[self._required]).all()),
+            "is_success": float(np.logical_and.reduce(reached if self._all_required else reached[self._required])),
             "goal_reached": reached,
             "gripper_region_contact": touching,
             "interacting": interacting,

@@ -38,14 +38,23 @@ def goal_reward(
 def reward_from_reached(
     reached: np.ndarray, distances: np.ndarray, reward_type: str, required: np.ndarray | None = None
 ) -> np.ndarray:
-    """:func:`goal_reward` given ``reached = distances < distance_threshold`` (the env's step has it already)."""
+    """:func:`goal_reward` given ``reached = distances < distance_threshold`` (the env's step has it already).
+
+    Reductions go straight to the ufuncs (``np.logical_and.reduce`` is ``ndarray.all`` without its Python-level
+    wrapper), which matters at one call per env step.
+    """
     if reward_type == "informative":
-        return reached.sum(axis=-1).astype(np.float64)
+        return np.add.reduce(reached, axis=-1).astype(np.float64)
     if reward_type == "sparse":
-        return (reached if required is None else reached[..., required]).all(axis=-1).astype(np.float64)
+        return np.logical_and.reduce(_select(reached, required), axis=-1).astype(np.float64)
     if reward_type == "dense":
-        return -(distances if required is None else distances[..., required]).sum(axis=-1)
+        return -np.add.reduce(_select(distances, required), axis=-1)
     raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
+
+
+def _select(values: np.ndarray, required: np.ndarray | None) -> np.ndarray:
+    """The required regions' entries (last axis) of ``values``."""
+    return values if required is None else values.compress(required, axis=-1)
 
 
 def collisions_from_info(info: Mapping | np.ndarray | list, batch_shape: tuple[int, ...]) -> np.ndarray:
