@@ -6,8 +6,9 @@
 
 Prints one JSON object. The physics limit is ``1 / (n_substeps x raw mj_step time)`` of the same model, measured on a
 copy of the env's MuJoCo data from the states the env visits; env and physics timings alternate in short chunks
-(resets included on the env side, as in training), so a load change on a shared machine hits both alike. Compare the
-ratios, not the absolute speeds.
+(resets included on the env side, as in training). Both are timed in this process's CPU time, so other processes on
+a shared machine do not count (the speeds are those of one unloaded core, about); what they still change (caches,
+frequency) hits env and physics alike. Compare the ratios, not the absolute speeds.
 """
 
 from __future__ import annotations
@@ -33,17 +34,17 @@ def speeds(env: gym.Env, n_substeps: int, steps: int, chunk: int = 25, seed: int
     env_time = physics_time = 0.0
     for _ in range(steps // chunk):
         actions = [env.action_space.sample() for _ in range(chunk)]
-        start = time.perf_counter()
+        start = time.process_time()
         for action in actions:
             _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
-        env_time += time.perf_counter() - start
+        env_time += time.process_time() - start
         physics = copy.copy(inner.data)  # the state the env reached, stepped without the env
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(chunk * n_substeps):
             mujoco.mj_step(inner.model, physics)
-        physics_time += time.perf_counter() - start
+        physics_time += time.process_time() - start
     done = steps // chunk * chunk
     return done / env_time, done / physics_time
 
