@@ -20,7 +20,7 @@ def norm(vectors: np.ndarray) -> np.ndarray:
 def goal_distances(achieved_goal: np.ndarray, desired_goal: np.ndarray, goal_dim: int) -> np.ndarray:
     """Per-region Euclidean distances ``(..., M)`` between flat goal vectors ``(..., M * goal_dim)``."""
     delta = np.subtract(achieved_goal, desired_goal, dtype=np.float64)  # both cast to float64 first
-    return norm(delta.reshape(*delta.shape[:-1], -1, goal_dim))
+    return norm(delta.reshape((*delta.shape[:-1], -1, goal_dim)))
 
 
 def goal_reward(

@@ -111,10 +111,12 @@ class PointGroup(RobotGroup):
         self.qpos = np.array([robot.qpos for robot in robots])
         self.dof = np.array([robot.dof for robot in robots])
         self.actuators = np.array([robot.actuators for robot in robots])
+        # The joint action is flat, robot after robot: flat indices drive every point without reshaping it.
+        self.qpos_flat, self.actuators_flat = self.qpos.ravel(), self.actuators.ravel()
         self.effectors = flat_index([robot.body for robot in robots], range(3), 3)
 
     def set_actions(self, action: np.ndarray) -> None:
-        _drive(self.views, self.qpos, self.actuators, action.reshape(self.qpos.shape), self.position_scale)
+        _drive(self.views, self.qpos_flat, self.actuators_flat, action, self.position_scale)
 
     def states(self) -> np.ndarray:
         return _states(self.views, self.qpos, self.dof, self.control_dt)
