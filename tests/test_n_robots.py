@@ -78,7 +78,8 @@ def test_fetch_scenes_keep_two_robots():
         gym.make(ENV_ID, n_robots=2.0)
 
 
-def test_dair_trains_on_three_robots():
+@pytest.mark.parametrize("dair_coef", [0.05, 0.0])  # DAIR and its attention-only ablation
+def test_dair_trains_on_three_robots(dair_coef):
     from stable_baselines3 import HerReplayBuffer
 
     from sb3_dair import SAC, DairPolicy
@@ -86,7 +87,7 @@ def test_dair_trains_on_three_robots():
     env = gym.make(ENV_ID, n_robots=3, n_objects=2, max_episode_steps=25)
     model = SAC(
         DairPolicy, env, replay_buffer_class=HerReplayBuffer, learning_starts=100, batch_size=16, buffer_size=1000,
-        policy_kwargs=dict(embed_dim=8, head_dim=8), dair_coef=0.05, seed=0,
+        policy_kwargs=dict(embed_dim=8, head_dim=8), dair_coef=dair_coef, seed=0,
     )  # fmt: skip
     model.learn(200)
     assert model.num_timesteps == 200
