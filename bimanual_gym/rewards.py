@@ -11,12 +11,16 @@ REWARD_TYPES = ("sparse", "informative", "dense")
 COLLISION_KEY = "grippers_in_contact"
 
 
+def norm(vectors: np.ndarray) -> np.ndarray:
+    """Euclidean norms over the last axis: ``np.linalg.norm(vectors, axis=-1)``, the same operations without its
+    Python-level argument handling (it costs more than the arithmetic on the few vectors of one env step)."""
+    return np.sqrt(np.add.reduce(vectors * vectors, axis=-1))
+
+
 def goal_distances(achieved_goal: np.ndarray, desired_goal: np.ndarray, goal_dim: int) -> np.ndarray:
     """Per-region Euclidean distances ``(..., M)`` between flat goal vectors ``(..., M * goal_dim)``."""
-    achieved = np.asarray(achieved_goal, dtype=np.float64)
-    desired = np.asarray(desired_goal, dtype=np.float64)
-    delta = (achieved - desired).reshape(*achieved.shape[:-1], -1, goal_dim)
-    return np.linalg.norm(delta, axis=-1)
+    delta = np.subtract(achieved_goal, desired_goal, dtype=np.float64)  # both cast to float64 first
+    return norm(delta.reshape((*delta.shape[:-1], -1, goal_dim)))
 
 
 def goal_reward(
@@ -28,15 +32,29 @@ def goal_reward(
 
     :param required: ``(M,)`` bool mask of the regions whose goals define success; ``None``: all of them
     """
-    reached = distances < distance_threshold
-    required = np.ones(distances.shape[-1], dtype=bool) if required is None else required
-    if reward_type == "sparse":
-        return reached[..., required].all(axis=-1).astype(np.float64)
+    return reward_from_reached(distances < distance_threshold, distances, reward_type, required)
+
+
+def reward_from_reached(
+    reached: np.ndarray, distances: np.ndarray, reward_type: str, required: np.ndarray | None = None
+) -> np.ndarray:
+    """:func:`goal_reward` given ``reached = distances < distance_threshold`` (the env's step has it already).
+
+    Reductions go straight to the ufuncs (``np.logical_and.reduce`` is ``ndarray.all`` without its Python-level
+    wrapper), which matters at one call per env step.
+    """
     if reward_type == "informative":
-        return reached.sum(axis=-1).astype(np.float64)
+        return np.add.reduce(reached, axis=-1).astype(np.float64)
+    if reward_type == "sparse":
+        return np.logical_and.reduce(_select(reached, required), axis=-1).astype(np.float64)
     if reward_type == "dense":
-        return -distances[..., required].sum(axis=-1)
+        return -np.add.reduce(_select(distances, required), axis=-1)
     raise ValueError(f"reward_type must be one of {REWARD_TYPES}, got {reward_type!r}")
+
+
+def _select(values: np.ndarray, required: np.ndarray | None) -> np.ndarray:
+    """The required regions' entries (last axis) of ``values``."""
+    return values if required is None else values.compress(required, axis=-1)
 
 
 def collisions_from_info(info: Mapping | np.ndarray | list, batch_shape: tuple[int, ...]) -> np.ndarray:

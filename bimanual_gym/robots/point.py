@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 
-from bimanual_gym.robots.base import Robot
+from bimanual_gym.robots.base import Robot, RobotGroup
+from bimanual_gym.views import DataViews, flat_index
+
+MjArrays = mujoco.MjData | DataViews
 
 
 class PointMass(Robot):
@@ -64,7 +69,7 @@ class PointMass(Robot):
         self.body = model.body(self.prefix + "point").id
 
     def set_action(self, action: np.ndarray) -> None:
-        self.data.ctrl[self.actuators] = self.data.qpos[self.qpos] + action * self.position_scale
+        _drive(self.data, self.qpos, self.actuators, action, self.position_scale)
 
     def place(self, target: np.ndarray) -> None:
         # A point is teleported: nothing else is moving during the reset, so there is nothing to settle.
@@ -76,4 +81,45 @@ class PointMass(Robot):
         return self.data.xpos[self.body].copy()
 
     def state(self) -> np.ndarray:
-        return np.concatenate([self.data.qpos[self.qpos], self.data.qvel[self.dof] * self.control_dt])
+        return _states(self.data, self.qpos, self.dof, self.control_dt)
+
+    @classmethod
+    def group(cls, robots: Sequence[Robot]) -> RobotGroup:
+        return PointGroup(robots)
+
+
+# One formula for one point (index arrays (2,)) and for a group (index arrays (N, 2)); ``data`` is an MjData or
+# its DataViews.
+def _drive(data: MjArrays, qpos: np.ndarray, actuators: np.ndarray, action: np.ndarray, scale: float) -> None:
+    data.ctrl[actuators] = data.qpos[qpos] + action * scale
+
+
+def _states(data: MjArrays, qpos: np.ndarray, dof: np.ndarray, control_dt: float) -> np.ndarray:
+    return np.concatenate([data.qpos[qpos], data.qvel[dof] * control_dt], axis=-1)
+
+
+class PointGroup(RobotGroup):
+    """Mass points driven and read with one array operation for all of them (the mass-point tasks' steps are short
+    enough that a Python loop over the robots is a visible share of them)."""
+
+    def __init__(self, robots: Sequence[PointMass]) -> None:
+        super().__init__(robots)
+        first = robots[0]
+        if len({(robot.control_dt, robot.position_scale) for robot in robots}) != 1:
+            raise ValueError("the mass points of one group must share control_dt and position_scale")
+        self.views, self.control_dt, self.position_scale = DataViews(first.data), first.control_dt, first.position_scale
+        self.qpos = np.array([robot.qpos for robot in robots])
+        self.dof = np.array([robot.dof for robot in robots])
+        self.actuators = np.array([robot.actuators for robot in robots])
+        # The joint action is flat, robot after robot: flat indices drive every point without reshaping it.
+        self.qpos_flat, self.actuators_flat = self.qpos.ravel(), self.actuators.ravel()
+        self.effectors = flat_index([robot.body for robot in robots], range(3), 3)
+
+    def set_actions(self, action: np.ndarray) -> None:
+        _drive(self.views, self.qpos_flat, self.actuators_flat, action, self.position_scale)
+
+    def states(self) -> np.ndarray:
+        return _states(self.views, self.qpos, self.dof, self.control_dt)
+
+    def end_effector_positions(self) -> np.ndarray:
+        return self.views.xpos_flat[self.effectors]

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from functools import cached_property
 
 import mujoco
 import numpy as np
 
 from bimanual_gym.checks import check_count
-from bimanual_gym.regions import Region
+from bimanual_gym.regions import Region, RegionReader
 from bimanual_gym.scenes.base import TableScene, palette_rgba
+from bimanual_gym.views import DataViews, flat_index
 
 
 def check_object_room(scene: TableScene, n_points: int, what: str = "n_objects") -> None:
@@ -68,13 +70,28 @@ class Task(ABC):
         return np.ones(len(self.regions), dtype=bool)
 
     def achieved_goal(self) -> np.ndarray:
-        return np.concatenate([region.position() for region in self.regions])
+        """Every region's position (its site's), in region order, flat ``(M * goal_dim,)``."""
+        return self._views.site_xpos_flat[self._goal_index]
+
+    @cached_property
+    def _views(self) -> DataViews:
+        return DataViews(self.regions[0].data)
+
+    @cached_property
+    def _goal_index(self) -> np.ndarray:
+        sites = [region.site for region in self.regions]
+        return flat_index(sites, range(self.scene.goal_dim), 3).ravel()
 
     def desired_goal(self) -> np.ndarray:
         return self.goals.ravel()
 
     def region_states(self) -> np.ndarray:
-        return np.stack([region.state() for region in self.regions])
+        """Every region's state ``(M, state_dim)``, in region order."""
+        return self._reader.states()
+
+    @cached_property
+    def _reader(self) -> RegionReader:
+        return RegionReader(self.regions)
 
 
 class ObjectsTask(Task):
