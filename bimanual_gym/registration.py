@@ -50,7 +50,9 @@ def task_time_limit(env: gym.Env) -> gym.Env:
             env.unwrapped.max_episode_steps = wrapper._max_episode_steps  # TimeLimit has no public accessor
             return env
         wrapper = wrapper.env
-    return TimeLimit(env, env.unwrapped.max_episode_steps)
+    # Looked up now, not at import: rl_zoo3 replaces gymnasium's TimeLimit with a subclass on import, and a wrapper of
+    # the replaced class would no longer pickle (pickle finds classes by module and name).
+    return gym.wrappers.TimeLimit(env, env.unwrapped.max_episode_steps)
 
 
 def register_envs() -> None:

@@ -37,7 +37,7 @@ DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 SHELL, PYTHON = ("bash", "sh", "shell"), ("python",)
 NOT_CODE = ("text", "yaml", "toml", "json", "console-output")
 #: folders of the repository that documented commands use by relative path
-LINKED = ("zoo_configs", "examples")
+LINKED = ("zoo_configs", "examples", "studies", "benchmarks")
 TINY_STEPS = "200"
 #: a tiny copy of a curriculum file: every stage's budget is TINY_STEPS, one evaluation episode
 TINY_CURRICULUM_PREFIX = "docs_test_tiny_"

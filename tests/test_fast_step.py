@@ -27,10 +27,9 @@ def random_batch(env: FakeEntityGoalEnv, batch_size: int, generator: np.random.G
 
 def make_model(n_regions: int, share_encoders: bool, dair_coef: float) -> SAC:
     env = FakeEntityGoalEnv(n_agents=2, n_regions=n_regions)
-    return SAC(
+    model = SAC(
         DairPolicy,
         env,
-        learning_rate=0.0,  # the optimisers leave the weights as they are: the actor loss sees the same critic
         dair_coef=dair_coef,
         ent_coef="auto_0.3",
         learning_starts=0,
@@ -38,6 +37,12 @@ def make_model(n_regions: int, share_encoders: bool, dair_coef: float) -> SAC:
         seed=3,
         policy_kwargs=dict(embed_dim=16, share_encoders=share_encoders, features_extractor_kwargs=dict(input_scale=3)),
     )
+    # The optimisers leave the weights as they are (_gradient_step does not touch the learning rates), so the actor
+    # loss sees the same critic as the critic loss.
+    for optimizer in (model.actor.optimizer, model.critic.optimizer, model.ent_coef_optimizer):
+        for group in optimizer.param_groups:
+            group["lr"] = 0.0
+    return model
 
 
 def grads(module: th.nn.Module) -> list[th.Tensor]:
