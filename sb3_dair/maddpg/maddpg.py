@@ -114,7 +114,7 @@ class MADDPG(TD3):
             _init_setup_model=False,
             **kwargs,
         )
-        check_agent_count(n_agents, self.observation_space)
+        check_agent_count(n_agents, getattr(self, "observation_space", None))  # no space when loading without an env
         self.n_agents = n_agents
         self.other_actions = other_actions
         self.exploration_noise_std = exploration_noise_std
