@@ -135,6 +135,7 @@ def test_point_scenes_refuse_what_does_not_apply_or_fit(env_id):
         ("BimanualStackTower-v0", {"goal_height_range": (0.3, 0.1)}, "goal_height_range"),
         ("BimanualStackTower-v0", {"goal_height_range": (math.nan, 0.1)}, "goal_height_range[0]"),
         ("BimanualStackTower-v0", {"goal_height_range": 0.2}, "goal_height_range"),
+        ("BimanualRearrange-v0", {"scene_kwargs": {"gripper_init_offset": 0.1}}, "start squares overlap"),
         ("BimanualPointRearrange-v0", {"reward_type": 3}, "reward_type"),
         ("BimanualPointRearrange-v0", {"render_mode": "window"}, "render_mode"),
     ],
@@ -163,7 +164,7 @@ def test_good_env_values_construct_and_step(env_id, collision_penalty, distance_
 @ONE_GOOD
 @given(
     size=st.floats(0.15, 0.5),
-    offset=st.floats(0.1, 0.35),  # a door knob 6 cm from the centre line can fill a start square nearer
+    offset=st.floats(0.25, 0.35),  # squares apart (offset >= size / 2) and clear of the door knob near the centre
     height=st.floats(0.05, 0.3),
     radius=st.floats(0.1, 0.31),
 )

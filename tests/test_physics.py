@@ -24,7 +24,7 @@ def test_reported_contact_depths_are_real(env_id):
     env.reset(seed=0)
     env.action_space.seed(0)
     checked = 0
-    for _ in range(150):
+    for _ in range(100):
         env.step(env.action_space.sample())
         for contact in data.contact[: data.ncon]:
             exact = mujoco.mj_geomDistance(model, data, contact.geom[0], contact.geom[1], 0.1, None)

@@ -84,6 +84,11 @@ class TableScene(ABC):
         check_real("gripper_init_size", gripper_init_size, low=0.0, high=float(self.table_size[0]), unit="m")
         check_real("gripper_init_offset", gripper_init_offset, low=0.0, high=float(half_depth), unit="m")
         check_real("gripper_init_height", gripper_init_height, low=0.0, high=self.max_gripper_init_height, unit="m")
+        if gripper_init_offset < gripper_init_size / 2 - 1e-9:  # both robots' grippers would start in one place
+            raise ValueError(
+                f"the two robots' gripper start squares overlap (gripper_init_offset={gripper_init_offset}, "
+                f"gripper_init_size={gripper_init_size}): need gripper_init_offset >= gripper_init_size / 2"
+            )
         object_limit = float(min(half_length, half_depth) - self.min_object_separation / 2)
         check_real("object_radius", object_radius, low=0.0, high=round(object_limit, 4), unit="m")
         self.gripper_init_size = gripper_init_size
