@@ -49,9 +49,9 @@ def build(method: str, env: gym.Env, args: argparse.Namespace) -> Any:
     if method == "maddpg":
         policy_kwargs = dict(net_arch=[args.mlp_width] * 2, optimizer_kwargs=optimizer_kwargs)
         return MADDPG("MultiInputPolicy", env, policy_kwargs=policy_kwargs, **common)
-    policy_kwargs = dict(
-        embed_dim=args.embed_dim, optimizer_kwargs=optimizer_kwargs, compile_attention=args.compile_attention
-    )
+    policy_kwargs: dict[str, Any] = dict(embed_dim=args.embed_dim, optimizer_kwargs=optimizer_kwargs)
+    if args.compile_attention:
+        policy_kwargs["compile_attention"] = True
     dair_coef = 0.05 if method == "dair" else 0.0
     return SAC(DairPolicy, env, dair_coef=dair_coef, policy_kwargs=policy_kwargs, **common)
 

@@ -79,8 +79,9 @@ class EntityAttentionNet(nn.Module):
     :param share_encoders: share the entity encoders and ``W_q``/``W_k`` across agents (``g_i``, ``h_i`` stay per agent)
     :param activation_fn: activation class
     :param compile_attention: run the attention's elementwise part (:func:`attend`) through ``torch.compile`` (fused
-        kernels: about 15% faster gradient steps at the CPU preset, a one-off compilation of some 20-30 s per input
-        shape; needs a C++ compiler on CPU)
+        kernels; measured between 14% faster and 15% slower gradient steps at the CPU preset on a shared 2-core
+        machine, see docs/performance.md; a one-off compilation of some 20-30 s per input shape; needs a C++ compiler
+        on CPU)
     """
 
     def __init__(
