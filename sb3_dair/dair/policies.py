@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
@@ -261,6 +261,9 @@ class DairPolicy(SACPolicy):
     actor: DairActor
     critic: DairCritic
     critic_target: DairCritic
+    #: the networks :meth:`make_actor` / :meth:`make_critic` build (subclasses with other networks set their own)
+    actor_class: ClassVar[type[BasePolicy]] = DairActor
+    critic_class: ClassVar[type[BasePolicy]] = DairCritic
 
     def __init__(
         self,
@@ -330,11 +333,15 @@ class DairPolicy(SACPolicy):
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> DairActor:
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return DairActor(**actor_kwargs).to(self.device)
+        return self.actor_class(**actor_kwargs).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> DairCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        return DairCritic(**critic_kwargs).to(self.device)
+        return self.critic_class(**critic_kwargs).to(self.device)
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """The constructor arguments that shape the networks (saved with the model)."""
+        return dict(self.net_kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = BasePolicy._get_constructor_parameters(self)
@@ -345,7 +352,7 @@ class DairPolicy(SACPolicy):
             optimizer_kwargs=self.optimizer_kwargs,
             features_extractor_class=self.features_extractor_class,
             features_extractor_kwargs=self.features_extractor_kwargs,
-            **self.net_kwargs,
+            **self.network_kwargs(),
         )
         return data
 

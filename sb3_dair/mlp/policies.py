@@ -226,6 +226,8 @@ class PerAgentMlpPolicy(DairPolicy):
     actor: PerAgentMlpActor  # type: ignore[assignment]
     critic: PerAgentMlpCritic  # type: ignore[assignment]
     critic_target: PerAgentMlpCritic  # type: ignore[assignment]
+    actor_class = PerAgentMlpActor
+    critic_class = PerAgentMlpCritic
 
     def __init__(
         self,
@@ -279,27 +281,8 @@ class PerAgentMlpPolicy(DairPolicy):
     def n_agents(self) -> int:
         return self.layout.n_robots
 
-    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> PerAgentMlpActor:  # type: ignore[override]
-        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return PerAgentMlpActor(**actor_kwargs).to(self.device)
-
-    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> PerAgentMlpCritic:  # type: ignore[override]
-        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        return PerAgentMlpCritic(**critic_kwargs).to(self.device)
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = BasePolicy._get_constructor_parameters(self)
-        data.update(
-            lr_schedule=self._dummy_schedule,
-            net_arch=self.net_arch,
-            activation_fn=self.activation_fn,
-            n_critics=self.n_critics,
-            optimizer_class=self.optimizer_class,
-            optimizer_kwargs=self.optimizer_kwargs,
-            features_extractor_class=self.features_extractor_class,
-            features_extractor_kwargs=self.features_extractor_kwargs,
-        )
-        return data
+    def network_kwargs(self) -> dict[str, Any]:
+        return dict(net_arch=self.net_arch, activation_fn=self.activation_fn)
 
     def get_attention(self, *args: Any, **kwargs: Any) -> np.ndarray:
         raise ValueError("PerAgentMlpPolicy has no attention (only DAIR / Attention models have one)")
