@@ -22,7 +22,7 @@ from collections.abc import Callable
 from typing import Any
 
 #: ``BimanualPointRearrange-v0`` with a small circle for objects and goals and small start squares: the geometry of
-#: ``sb3_dair.dair.presets.cpu_env_kwargs()`` (one disc), shared by every object count of the study
+#: ``sb3_dair.cpu_env_kwargs()`` (which is this with one disc), shared by every object count of the study
 POINT_REARRANGE_SCENE: dict[str, Any] = dict(object_radius=0.12, gripper_init_size=0.1, gripper_init_offset=0.12)
 #: episode steps per disc of the CPU-sized Rearrange (paper: 50)
 POINT_REARRANGE_STEPS_PER_OBJECT = 30

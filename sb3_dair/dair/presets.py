@@ -13,6 +13,8 @@ from typing import Any
 
 from stable_baselines3 import HerReplayBuffer
 
+from bimanual_gym.configs import point_rearrange_kwargs
+
 HER_KWARGS = dict(n_sampled_goal=4, goal_selection_strategy="future")
 #: the env the CPU preset is sized for (with ``cpu_env_kwargs()`` and ``CPU_N_ENVS`` envs)
 CPU_ENV_ID = "BimanualPointRearrange-v0"
@@ -95,9 +97,5 @@ def cpu_env_kwargs(**overrides: Any) -> dict[str, Any]:
     :param overrides: keyword arguments of the env replacing (``scene_kwargs``: updating) this configuration
     :return: keyword arguments for ``gym.make(CPU_ENV_ID, **kwargs)``
     """
-    base = dict(
-        n_objects=1,
-        steps_per_object=30,
-        scene_kwargs=dict(object_radius=0.12, gripper_init_size=0.1, gripper_init_offset=0.12),
-    )
+    base = point_rearrange_kwargs(n_objects=1)  # the geometry lives with the envs: bimanual_gym.configs
     return _merge(base, overrides)
