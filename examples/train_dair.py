@@ -7,6 +7,7 @@ The task is ``BimanualPointRearrange-v0`` in its CPU-sized configuration ``sb3_d
 python examples/train_dair.py                        # the README's main job: 1 disc, minutes on 2 CPU cores
 python examples/train_dair.py --dair-coef 0          # the paper's "Attention" baseline
 python examples/train_dair.py --n-objects 2 --total-timesteps 300000
+python examples/train_dair.py --n-robots 3 --total-timesteps 30000   # three mass points (robot 2 at a short end)
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from sb3_dair.tools.files import atomic_write_text, save_model
 class Args:
     env_id: str = CPU_ENV_ID
     n_objects: int = 1
+    n_robots: int = 2
     total_timesteps: int = 120_000
     n_envs: int = CPU_N_ENVS
     dair_coef: float = 0.05
@@ -57,6 +59,8 @@ def main() -> None:
     th.set_num_threads(args.num_threads)
     output = Path(args.output_dir)
     env_kwargs = cpu_env_kwargs(n_objects=args.n_objects)
+    if args.n_robots != 2:  # mass points only: robots 2 and 3 stand at the table's short ends
+        env_kwargs["n_robots"] = args.n_robots
     env = make_vec_env(args.env_id, n_envs=args.n_envs, env_kwargs=env_kwargs, seed=args.seed)
     preset = cpu_preset(dair_coef=args.dair_coef, policy_kwargs=dict(embed_dim=args.embed_dim))
     model = SAC(DairPolicy, env, seed=args.seed, verbose=0, **preset)
