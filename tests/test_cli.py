@@ -9,35 +9,11 @@ import zipfile
 
 import gymnasium as gym
 import pytest
-from stable_baselines3 import SAC
+from conftest import ENV, ENV_ARGS
 
 import bimanual_gym  # noqa: F401
-from sb3_dair import SAC as DairSAC
 from sb3_dair.cli import main, parse_env_kwargs
 from sb3_dair.evaluation import load_model, read_model_data
-from sb3_dair.maddpg import MADDPG
-
-ENV = "BimanualPointRearrange-v0"
-ENV_ARGS = ["--env", ENV, "--env-kwargs", "n_objects=1", "max_episode_steps=8"]
-
-
-@pytest.fixture(scope="session")
-def tiny_models(tmp_path_factory):
-    """Saved models trained for 30 steps on one-object PointRearrange: ``{algo: path}``."""
-    folder = tmp_path_factory.mktemp("models")
-    env = gym.make(ENV, n_objects=1, max_episode_steps=8)
-    common = dict(learning_starts=20, batch_size=8, buffer_size=100, seed=0, device="cpu")
-    models = {
-        "dair": DairSAC("DairPolicy", env, policy_kwargs=dict(embed_dim=8, head_dim=8), **common),
-        "sac": SAC("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[8]), **common),
-        "maddpg": MADDPG("MultiInputPolicy", env, policy_kwargs=dict(net_arch=[8]), **common),
-    }
-    paths = {}
-    for algo, model in models.items():
-        model.learn(30)
-        paths[algo] = folder / f"{algo}.zip"
-        model.save(paths[algo])
-    return paths
 
 
 def run_cli(*args):

@@ -10,8 +10,6 @@ from sb3_dair import SAC, DairPolicy, EntityAttentionNet, dair_penalty
 from sb3_dair.dair.policies import EntityExtractor
 from sb3_dair.dair.testing import FakeEntityGoalEnv
 
-th.set_num_threads(1)
-
 
 def make_net(share_encoders=False, n_agents=2, n_copies=1, own_extra_dim=0, seed=0):
     th.manual_seed(seed)

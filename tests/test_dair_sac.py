@@ -14,8 +14,6 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from sb3_dair import CPU_ENV_ID, SAC, DairPolicy, cpu_env_kwargs, cpu_preset, paper_preset, transfer
 from sb3_dair.dair.testing import FakeEntityGoalEnv
 
-th.set_num_threads(1)
-
 TINY = dict(embed_dim=8, head_dim=8)
 HER = dict(
     replay_buffer_class=HerReplayBuffer, replay_buffer_kwargs=dict(n_sampled_goal=4, goal_selection_strategy="future")

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ENV_ARGS
 from stable_baselines3 import SAC
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
-from test_cli import ENV_ARGS, tiny_models  # noqa: F401  (session fixture)
 
 from sb3_dair.callbacks import BimanualMetricsCallback
 from sb3_dair.cli import main
@@ -27,14 +27,14 @@ def is_mp4(data: bytes) -> bool:
 
 
 @pytest.mark.parametrize("step", [None, 2])
-def test_heatmap_command(tiny_models, tmp_path, step):  # noqa: F811
+def test_heatmap_command(tiny_models, tmp_path, step):
     output = tmp_path / "attention.png"
     extra = [] if step is None else ["--step", str(step)]
     assert main(["heatmap", str(tiny_models["dair"]), *ENV_ARGS, "--output", str(output), *extra]) == 0
     assert output.read_bytes().startswith(PNG)
 
 
-def test_heatmap_errors(tiny_models, tmp_path, capsys):  # noqa: F811
+def test_heatmap_errors(tiny_models, tmp_path, capsys):
     output = str(tmp_path / "a.png")
     assert main(["heatmap", str(tiny_models["sac"]), *ENV_ARGS, "--output", output]) == 2
     assert "without attention" in capsys.readouterr().err
@@ -43,7 +43,7 @@ def test_heatmap_errors(tiny_models, tmp_path, capsys):  # noqa: F811
 
 
 @pytest.mark.parametrize(("algo", "suffix", "attention"), [("dair", ".gif", True), ("sac", ".mp4", False)])
-def test_video_command(tiny_models, tmp_path, algo, suffix, attention):  # noqa: F811
+def test_video_command(tiny_models, tmp_path, algo, suffix, attention):
     output = tmp_path / f"rollout{suffix}"
     args = ["video", str(tiny_models[algo]), *ENV_ARGS, "--width", "64", "--height", "48", "--output", str(output)]
     assert main(args + (["--attention"] if attention else [])) == 0
@@ -51,7 +51,7 @@ def test_video_command(tiny_models, tmp_path, algo, suffix, attention):  # noqa:
     assert len(data) > 100 and (data.startswith(GIF) if suffix == ".gif" else is_mp4(data))
 
 
-def test_video_errors(tiny_models, tmp_path, capsys):  # noqa: F811
+def test_video_errors(tiny_models, tmp_path, capsys):
     assert main(["video", str(tiny_models["dair"]), *ENV_ARGS, "--output", str(tmp_path / "v.avi")]) == 2
     assert "--output must end with .mp4 or .gif" in capsys.readouterr().err
     args = ["video", str(tiny_models["sac"]), *ENV_ARGS, "--attention", "--output", str(tmp_path / "v.gif")]
