@@ -10,7 +10,6 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
 
 from bimanual_gym.layout import EntityLayout
@@ -232,7 +231,7 @@ class DairCritic(_DairNet):
         return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
 
 
-class DairPolicy(SACPolicy):
+class DairPolicy(BasePolicy):
     """Entity-attention policy of DAIR (paper section 4.1): per-agent actors and twin critics ``Q_i(s, a_i)``.
 
     Train it with :class:`sb3_dair.SAC` (stock ``stable_baselines3.SAC`` raises a ``TypeError`` on its first update).
@@ -291,9 +290,7 @@ class DairPolicy(SACPolicy):
         if optimizer_class in (th.optim.Adam, th.optim.AdamW) and not {"fused", "foreach"} & optimizer_kwargs.keys():
             # One kernel over all parameters instead of a loop of small ops per tensor (the same update).
             optimizer_kwargs["fused"] = True
-        # Skip SACPolicy.__init__ (MLP net_arch); SACPolicy._build then calls our make_actor / make_critic.
-        BasePolicy.__init__(
-            self,
+        super().__init__(
             observation_space,
             action_space,
             features_extractor_class,
@@ -317,8 +314,26 @@ class DairPolicy(SACPolicy):
         self.actor_kwargs = dict(base, normalize_images=normalize_images)
         self.critic_kwargs = dict(base, normalize_images=normalize_images, n_critics=n_critics)
         self.n_critics = n_critics
-        self.share_features_extractor = False  # the extractor has no parameters
         self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        """Actor, twin critics and their target, each with its own (parameter-free) extractor, and the optimisers
+        (built in SB3's ``SACPolicy`` order, so that a seed gives the same initial weights)."""
+        self.actor = self.make_actor()
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic = self.make_critic()
+        self.critic_target = self.make_critic()
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+        self.critic_target.set_training_mode(False)  # target networks stay in eval mode
+
+    def forward(self, obs: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self._predict(obs, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        return self.actor(observation, deterministic)
 
     @property
     def tokens_are_shared(self) -> bool:
@@ -362,7 +377,9 @@ class DairPolicy(SACPolicy):
     def set_training_mode(self, mode: bool) -> None:
         # predict() calls this on every rollout step, and walking every submodule costs as much as the action itself.
         if mode != self.training or self.actor.training != mode or self.critic.training != mode:
-            super().set_training_mode(mode)
+            self.actor.set_training_mode(mode)
+            self.critic.set_training_mode(mode)
+            self.training = mode
 
     @th.no_grad()
     def get_attention(

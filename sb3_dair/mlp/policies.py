@@ -249,7 +249,7 @@ class PerAgentMlpPolicy(DairPolicy):
         net_arch = [256, 256] if net_arch is None else list(net_arch)
         if not net_arch or not all(isinstance(w, int) and not isinstance(w, bool) and w > 0 for w in net_arch):
             raise ValueError(f"net_arch must be a non-empty list of positive ints, got {net_arch!r}")
-        # Skip DairPolicy.__init__ (attention networks); SACPolicy._build then calls our make_actor / make_critic.
+        # Skip DairPolicy.__init__ (attention networks); DairPolicy._build then calls make_actor / make_critic.
         BasePolicy.__init__(
             self,
             observation_space,
@@ -274,7 +274,6 @@ class PerAgentMlpPolicy(DairPolicy):
             normalize_images=normalize_images,
         )
         self.actor_kwargs, self.critic_kwargs = base, dict(base, n_critics=n_critics)
-        self.share_features_extractor = False  # the extractor has no parameters
         self._build(lr_schedule)
 
     @property
