@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
@@ -57,8 +57,11 @@ class EntityExtractor(BaseFeaturesExtractor):
         return robots * self.input_scale, tokens * self.input_scale
 
 
-class _DairNet(BasePolicy):
-    """Common part of the DAIR actor and critic: layout checks and the attention network."""
+class _DairNet(BaseModel):
+    """Common part of the DAIR actor and critic: layout checks and the attention network.
+
+    A ``BaseModel`` (the critic is one, as in sb3-contrib's TQC); the actor adds ``BasePolicy`` for ``predict``.
+    """
 
     def __init__(
         self,
@@ -68,14 +71,14 @@ class _DairNet(BasePolicy):
         features_dim: int,
         net_kwargs: dict[str, Any],
         normalize_images: bool = True,
-        squash_output: bool = False,
+        **base_kwargs: Any,
     ) -> None:
         super().__init__(
             observation_space,
             action_space,
             features_extractor=features_extractor,
             normalize_images=normalize_images,
-            squash_output=squash_output,
+            **base_kwargs,  # the actor's squash_output (BasePolicy)
         )
         self.layout = EntityLayout.from_space(observation_space)
         self.n_agents = self.layout.n_robots
@@ -92,7 +95,7 @@ class _DairNet(BasePolicy):
         return data
 
 
-class DairActor(_DairNet):
+class DairActor(_DairNet, BasePolicy):
     """Per-agent squashed-Gaussian actors ``pi_i(a_i | s)`` over the agents' action slices (paper eq. 4).
 
     :param observation_space: entity Dict space
@@ -113,7 +116,8 @@ class DairActor(_DairNet):
         normalize_images: bool = True,
     ) -> None:
         super().__init__(
-            observation_space, action_space, features_extractor, features_dim, net_kwargs, normalize_images, True
+            observation_space, action_space, features_extractor, features_dim, net_kwargs, normalize_images,
+            squash_output=True,
         )
         layout = self.layout
         self.net = EntityAttentionNet(
@@ -224,9 +228,6 @@ class DairCritic(_DairNet):
         """Q-values ``(n_critics, B, N)``."""
         return self.forward_dair(obs, actions)[0]
 
-    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        raise NotImplementedError("a critic does not predict actions")
-
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
 
@@ -262,7 +263,7 @@ class DairPolicy(BasePolicy):
     critic_target: DairCritic
     #: the networks :meth:`make_actor` / :meth:`make_critic` build (subclasses with other networks set their own)
     actor_class: ClassVar[type[BasePolicy]] = DairActor
-    critic_class: ClassVar[type[BasePolicy]] = DairCritic
+    critic_class: ClassVar[type[BaseModel]] = DairCritic
 
     def __init__(
         self,
