@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
@@ -31,8 +31,9 @@ from sb3_dair.dair.policies import WRONG_ALGORITHM, DairPolicy
 from sb3_dair.mlp.extractors import ScaledCombinedExtractor
 
 
-class _PerAgentNet(BasePolicy):
-    """Common part of the per-agent MLP actor and critic: agents, action slices and the flattened, scaled state."""
+class _PerAgentNet(BaseModel):
+    """Common part of the per-agent MLP actor and critic: agents, action slices and the flattened, scaled state (a
+    ``BaseModel``; the actor adds ``BasePolicy``)."""
 
     def __init__(
         self,
@@ -43,14 +44,14 @@ class _PerAgentNet(BasePolicy):
         net_arch: list[int],
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
-        squash_output: bool = False,
+        **base_kwargs: Any,
     ) -> None:
         super().__init__(
             observation_space,
             action_space,
             features_extractor=features_extractor,
             normalize_images=normalize_images,
-            squash_output=squash_output,
+            **base_kwargs,  # the actor's squash_output (BasePolicy)
         )
         self.n_agents = EntityLayout.from_space(observation_space).n_robots
         self.agent_action_dim = agent_action_dim(action_space, self.n_agents)
@@ -73,7 +74,7 @@ class _PerAgentNet(BasePolicy):
         return data
 
 
-class PerAgentMlpActor(_PerAgentNet):
+class PerAgentMlpActor(_PerAgentNet, BasePolicy):
     """``N`` squashed-Gaussian MLP actors ``pi_i(a_i | s)``, each over the full state, with their own weights.
 
     :param observation_space: bimanual_gym Dict space
@@ -193,9 +194,6 @@ class PerAgentMlpCritic(_PerAgentNet):
     def forward(self, obs: PyTorchObs, actions: th.Tensor) -> th.Tensor:  # type: ignore[override]
         """Q-values ``(n_critics, B, N)``."""
         return self.forward_dair(obs, actions)[0]
-
-    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
-        raise NotImplementedError("a critic does not predict actions")
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {**super()._get_constructor_parameters(), "n_critics": self.n_critics}
