@@ -207,8 +207,10 @@ def test_task_configurations():
     from bimanual_gym.configs import config_kwargs, point_rearrange_kwargs
     from sb3_dair import cpu_env_kwargs
 
-    # The CPU preset's one-disc task is the study's Rearrange geometry with one disc
-    assert point_rearrange_kwargs(1) == cpu_env_kwargs()
+    # Overrides of the CPU task update its scene one level deep and leave the study's geometry untouched
+    wider = cpu_env_kwargs(n_objects=2, scene_kwargs=dict(object_radius=0.2))
+    assert wider["scene_kwargs"] == {**point_rearrange_kwargs(2)["scene_kwargs"], "object_radius": 0.2}
+    assert point_rearrange_kwargs(2)["scene_kwargs"]["object_radius"] == 0.12
     env_id, kwargs = config_kwargs("point_push_door")
     assert env_id == "BimanualPointPushDoor-v0" and kwargs == {"reward_type": "informative"}
     with pytest.raises(ValueError, match="fixed number of objects"):
