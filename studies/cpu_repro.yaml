@@ -67,8 +67,9 @@ methods:
     n_critics: 1
     other_actions: buffer
 
-# Budgets are a first guess (the issue's target: DAIR >= 0.8 success within 30 minutes per run on 2 cores, one
-# thread per run, two side by side); the documented preset search will set them. The same budget for every method.
+# The budget is the issue's time limit: 150k env steps is ~30 minutes of a DAIR run on 2 cores (one thread per run,
+# two side by side). Preset search step 1 (docs/results.md) found no preset reaching 0.8 on (a) within it, so the grid
+# measures the comparison at the 30-minute budget. The same budget for every method.
 tasks:
   rearrange_2disc:               # (a) bimanual_gym.configs.point_rearrange_kwargs(2)
     config: point_rearrange

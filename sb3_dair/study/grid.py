@@ -51,7 +51,12 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     output = Path(output_dir or study.output_dir)
     check_study(study)  # a setting no model accepts fails here, before any run starts
     runs = study.runs()
-    pending = [run for run in runs if not is_finished(run, output)]
+    tasks, seeds = list(study.tasks), list(study.seeds)
+    # Seed by seed, every method of a seed before the next seed: a grid stopped halfway has comparable methods
+    pending = sorted(
+        (run for run in runs if not is_finished(run, output)),
+        key=lambda run: (tasks.index(run.task.name), seeds.index(run.seed)),
+    )
     print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "
           f"-> {output}", flush=True)  # fmt: skip
     results: dict[str, dict[str, Any]] = {}
