@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -43,6 +44,25 @@ def palette_rgba(index: int, alpha: float = 1.0) -> tuple[float, float, float, f
     return (*PALETTE[index % len(PALETTE)], alpha)
 
 
+@dataclass(frozen=True)
+class SceneCapabilities:
+    """What a scene offers the tasks and scripted controllers built on it, stated rather than guessed.
+
+    Tasks and controllers branch on these (a door's knob is a post on top for Fetch arms, a tab across the wall for
+    mass points) instead of on ``goal_dim`` or on attributes that only one scene has.
+
+    :param planar: robots and objects move in the table plane (mass points): positions, goals and region states are
+        2-D and the robots move among the objects; otherwise 3-D (Fetch arms above the table)
+    :param pusher_radius: distance from an end effector's centre to the surface it pushes with, m (a mass point's
+        radius; a closed Fetch gripper's fingers)
+    :param object_half_size: half the extent of the scene's movable object, m (a disc's radius, a block's half side)
+    """
+
+    planar: bool
+    pusher_radius: float
+    object_half_size: float
+
+
 class TableScene(ABC):
     """Two robots facing each other across a ``table_size`` table centred at the world origin.
 
@@ -52,7 +72,7 @@ class TableScene(ABC):
     goals are sampled in a ``object_radius`` circle around the centre. Scenes that take more robots
     (``max_robots > 2``) place robots 2 and 3 at the short ends (see :class:`PointTableScene`).
 
-    Subclasses choose the robots, the object type and the physics step.
+    Subclasses choose the robots, the object type and the physics step, and state their :attr:`capabilities`.
 
     :param table_size: table length (x) and depth (y), m
     :param gripper_init_size: side of each robot's gripper start square, m (at most the table length)
@@ -66,7 +86,6 @@ class TableScene(ABC):
     timestep: float
     n_substeps: int
     table_top: float
-    goal_dim: int
     #: centre-to-centre distance below which two sampled objects (or goals) would overlap
     min_object_separation: float
     #: highest gripper start above the table that the robots reach
@@ -145,6 +164,16 @@ class TableScene(ABC):
     @abstractmethod
     def make_object(self, name: str, rgba: tuple[float, float, float, float]) -> Region:
         """A movable object of this scene's kind (a block for Fetch, a disc for mass points)."""
+
+    @property
+    @abstractmethod
+    def capabilities(self) -> SceneCapabilities:
+        """What tasks and controllers may rely on in this scene (built from the scene's own dimensions)."""
+
+    @property
+    def goal_dim(self) -> int:
+        """Size of a region's position and goal: 2 in a planar scene, else 3."""
+        return 2 if self.capabilities.planar else 3
 
     @abstractmethod
     def _goal_marker_size(self) -> tuple[int, list[float]]:

@@ -8,7 +8,7 @@ import numpy as np
 from bimanual_gym.regions import FreeBlock, Region, stiff_contact
 from bimanual_gym.robots.base import Robot
 from bimanual_gym.robots.fetch import FetchArm
-from bimanual_gym.scenes.base import TableScene
+from bimanual_gym.scenes.base import SceneCapabilities, TableScene
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 
@@ -35,8 +35,9 @@ class FetchTableScene(TableScene):
     home_settle_steps = 2000
     reset_settle_steps = 400
     table_top = 0.4
-    goal_dim = 3
     block_half_size = 0.025
+    #: centre-to-surface distance of a closed gripper pushing with its fingers, m (what the scripted pushes assume)
+    closed_gripper_radius = 0.02
     # Corner-to-corner diagonal of a 5 cm block (7.1 cm) plus a margin: sampled blocks never touch.
     min_object_separation = 0.08
     base_distance = 0.36
@@ -44,6 +45,12 @@ class FetchTableScene(TableScene):
     def __init__(self, gripper_lock: str | None = None, **kwargs) -> None:
         self.gripper_lock = gripper_lock
         super().__init__(**kwargs)
+
+    @property
+    def capabilities(self) -> SceneCapabilities:
+        return SceneCapabilities(
+            planar=False, pusher_radius=self.closed_gripper_radius, object_half_size=self.block_half_size
+        )
 
     def make_robots(self) -> list[Robot]:
         reach = self.table_size[1] / 2 + self.base_distance

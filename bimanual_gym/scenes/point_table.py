@@ -10,7 +10,7 @@ import numpy as np
 from bimanual_gym.regions import PlanarDisc, Region
 from bimanual_gym.robots.base import Robot
 from bimanual_gym.robots.point import PointMass
-from bimanual_gym.scenes.base import TableScene
+from bimanual_gym.scenes.base import SceneCapabilities, TableScene
 
 BOX = mujoco.mjtGeom.mjGEOM_BOX
 
@@ -35,7 +35,6 @@ class PointTableScene(TableScene):
     timestep = 0.005
     n_substeps = 8
     table_top = 0.0
-    goal_dim = 2
     point_radius = 0.025
     disc_radius = 0.03
     min_object_separation = 0.07
@@ -69,6 +68,10 @@ class PointTableScene(TableScene):
                 f"the table ({self.table_size[0]} m long) leaves no room for start squares at its ends beside the "
                 f"{self.gripper_init_size} m squares of robots 0 and 1: lower gripper_init_size or n_robots"
             )
+
+    @property
+    def capabilities(self) -> SceneCapabilities:
+        return SceneCapabilities(planar=True, pusher_radius=self.point_radius, object_half_size=self.disc_radius)
 
     def make_robots(self) -> list[Robot]:
         return [

@@ -23,7 +23,7 @@ def make_controller(env: BimanualEnv, observation: dict) -> Callable[[dict], np.
     for task_class, controller_class in _COOPERATIVE.items():
         if isinstance(env.task, task_class):
             return controller_class(env, observation)
-    if env.scene.goal_dim == 2:
+    if env.scene.capabilities.planar:  # mass points push; Fetch arms pick and place
         return PushController.split_by_side(env, observation)
     return PickPlaceController.split_by_side(env, observation, stack=isinstance(env.task, StackTower))
 

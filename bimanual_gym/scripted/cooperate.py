@@ -29,11 +29,11 @@ class HoldOpen:
     def __init__(self, env: BimanualEnv, arm: int) -> None:
         self.env, self.arm = env, arm
         self.panel = env.task.panel
-        self.planar = env.scene.goal_dim == 2
-        dims = 2 if self.planar else 3
-        self.axis = self.panel.axis[:dims]
+        capabilities = env.scene.capabilities
+        self.planar = capabilities.planar
+        self.axis = self.panel.axis[: env.scene.goal_dim]
         knob_half = self.panel.knob_half_size[np.argmax(np.abs(self.panel.axis))]
-        self.contact = knob_half + (env.scene.point_radius if self.planar else 0.02) + 0.003
+        self.contact = knob_half + capabilities.pusher_radius + 0.003
         self.engaged = False
 
     def target(self, effector: np.ndarray, knob: np.ndarray) -> np.ndarray:
@@ -75,7 +75,8 @@ class DoorController:
 
     def __init__(self, env: BimanualEnv, observation: dict, solo: bool = False) -> None:
         self.env, self.solo = env, solo
-        self.planar = env.scene.goal_dim == 2
+        capabilities = env.scene.capabilities
+        self.planar = capabilities.planar
         start = observation["achieved_goal"][:2]
         side = 1.0 if start[0] > 0 else -1.0
         # The holder's arm must not lie across the gap: robot 1 (from +y) holds the knob, which opens towards it.
@@ -92,8 +93,7 @@ class DoorController:
             self.holder = 1 - self.pusher
         self.hold = HoldOpen(env, self.holder)
         self.waypoints = [np.array([side * 0.1, 0.0]), np.array([-side * 0.08, 0.0])]
-        scene = env.scene
-        self.contact = scene.disc_radius + scene.point_radius if self.planar else scene.block_half_size + 0.02
+        self.contact = capabilities.object_half_size + capabilities.pusher_radius
         self.pushing = False
 
     def __call__(self, observation: dict) -> np.ndarray:

@@ -52,8 +52,8 @@ class PushController:
         self.pushing = [False] * len(queues)
         self.current: list[int | None] = [None] * len(queues)
         self.done_distance = 0.4 * env.distance_threshold
-        scene = env.scene
-        self.contact = scene.disc_radius + scene.point_radius
+        capabilities = env.scene.capabilities
+        self.contact = capabilities.object_half_size + capabilities.pusher_radius
 
     @classmethod
     def split_by_side(cls, env: BimanualEnv, observation: dict) -> PushController:

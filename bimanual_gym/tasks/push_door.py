@@ -27,8 +27,9 @@ class PushDoor(SliderTask):
 
     def _height(self) -> tuple[float, float]:
         """Centre height and half height of wall and door."""
-        if self.scene.goal_dim == 2:
-            radius = self.scene.disc_radius
+        capabilities = self.scene.capabilities
+        if capabilities.planar:  # as high as the disc, which moves in the plane
+            radius = capabilities.object_half_size
             return radius, radius
         return self.scene.table_top + self.wall_height / 2, self.wall_height / 2
 
@@ -44,7 +45,7 @@ class PushDoor(SliderTask):
 
     def make_panel(self) -> SpringSlider:
         z, half_h = self._height()
-        planar = self.scene.goal_dim == 2
+        planar = self.scene.capabilities.planar
         if planar:  # a tab across the wall, pushable from both sides
             knob_offset, knob_half = [0, self.gap / 2 - 0.01, 0], [0.045, 0.01, half_h]
         else:  # a post on top of the door, above the wall
@@ -58,10 +59,12 @@ class PushDoor(SliderTask):
 
     def clearance(self) -> float:
         """Smallest |x| of a sampled block or goal: clear of the wall and of the knob."""
-        return 0.085 if self.scene.goal_dim == 2 else 0.06
+        return 0.085 if self.scene.capabilities.planar else 0.06
 
     def robot_start_ok(self, position: np.ndarray) -> bool:
-        if self.scene.goal_dim == 2 and abs(position[0]) < self.wall_half_thickness + self.scene.point_radius + 0.04:
+        # A mass point moves in the plane of the wall: it must not start in it (nor against it).
+        capabilities = self.scene.capabilities
+        if capabilities.planar and abs(position[0]) < self.wall_half_thickness + capabilities.pusher_radius + 0.04:
             return False
         return super().robot_start_ok(position)
 
