@@ -4,12 +4,17 @@ A region is a reference point (a MuJoCo site) on a body: its position is the reg
 the body's pose and the point's velocity, the same fields for every kind of region so that the rows of the
 ``regions`` observation line up. 3-D regions (Fetch scenes): orientation quaternion with ``w >= 0`` (4), linear
 velocity x dt (3), angular velocity x dt (3). Planar regions (mass-point scenes): linear velocity x dt (2).
+
+Two kinds of region start an episode differently (:attr:`Region.placeable`): a free object is placed at a position
+its task samples (:meth:`Region.set_position`); a sliding panel is held by its joint and returns to its closed state
+(:meth:`Region.return_to_rest`).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -52,6 +57,11 @@ class Region(ABC):
     :param planar: 2-D position and state (mass-point scenes)
     """
 
+    #: whether the task places the region at a sampled start position (:meth:`set_position`: a free object); a region
+    #: that is not placeable starts from a state of its own instead (:meth:`return_to_rest`: a panel closed) or is
+    #: placed by its task with the body that carries it (the bar's ends)
+    placeable: ClassVar[bool] = True
+
     def __init__(self, name: str, rgba: tuple[float, float, float, float], planar: bool = False) -> None:
         self.name, self.rgba, self.planar = name, rgba, planar
         self.goal_dim = 2 if planar else 3
@@ -83,8 +93,12 @@ class Region(ABC):
         return RegionReader([self]).states()[0]
 
     def set_position(self, position: np.ndarray) -> None:
-        """Place the region at rest at ``position`` (reset only)."""
-        raise NotImplementedError(f"{type(self).__name__} is placed by its task, not by position")
+        """Place a placeable region at rest at ``position`` (reset only)."""
+        raise NotImplementedError(f"{type(self).__name__} is not placeable: it is not placed by position")
+
+    def return_to_rest(self) -> None:
+        """Put a region that is not placeable back in its own start state (reset only)."""
+        raise NotImplementedError(f"{type(self).__name__} has no start state of its own: its task places it")
 
 
 class RegionReader:
@@ -217,6 +231,8 @@ class SpringSlider(Region):
     :param planar: mass-point scene
     """
 
+    #: the joint holds the panel: every episode starts with it closed (:meth:`return_to_rest`)
+    placeable = False
     panel_friction = 0.05
 
     def __init__(
@@ -271,6 +287,7 @@ class SpringSlider(Region):
         """The knob position when fully open."""
         return (self.closed_position + self.knob_offset + self.axis * self.travel)[: self.goal_dim]
 
-    def close(self) -> None:
+    def return_to_rest(self) -> None:
+        """Close the panel, at rest."""
         self.data.qpos[self.qpos_adr] = 0.0
         self.data.qvel[self.dof_adr] = 0.0

@@ -14,7 +14,12 @@ BAR_RGBA = (0.2, 0.45, 0.95, 1.0)
 
 
 class BarEnd(Region):
-    """One end face of the bar: the reference point is the centre of that face, the contact geom the end cap."""
+    """One end face of the bar: the reference point is the centre of that face, the contact geom the end cap.
+
+    Not placeable: both ends ride on one bar body, which :class:`AdjustBar` poses as a whole.
+    """
+
+    placeable = False
 
     def __init__(self, name: str, rgba, cap_geom: str) -> None:
         super().__init__(name, rgba)
@@ -101,10 +106,10 @@ class AdjustBar(Task):
         quat = self._quat(rng.uniform(-1, 1) * self.max_yaw, rng.uniform(-1, 1) * self.max_pitch)
         return self._ends(*self._start_pose), self._ends(centre, quat)
 
-    def reset(self, rng: np.random.Generator) -> None:
-        _, self.goals = self.sample(rng)
+    def place(self, starts: np.ndarray) -> None:
+        """Pose the bar at the start :meth:`sample` drew (its end positions ``starts`` follow from that pose)."""
+        del starts
         centre, quat = self._start_pose
         data = self.scene.data
         data.qpos[self.qpos_adr : self.qpos_adr + 7] = [*centre, *quat]
         data.qvel[self.dof_adr : self.dof_adr + 6] = 0.0
-        self.scene.show_goals(self.goals)

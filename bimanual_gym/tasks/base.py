@@ -28,6 +28,9 @@ def check_object_room(scene: TableScene, n_points: int, what: str = "n_objects")
 class Task(ABC):
     """Adds its regions to a scene and samples their start positions and goals on reset.
 
+    On reset every placeable region (a free object) is placed at a sampled start and every other region returns to
+    its own start state (a panel closed), see :attr:`Region.placeable <bimanual_gym.regions.Region.placeable>`.
+
     :param scene: the scene to build in (not yet compiled)
     """
 
@@ -47,7 +50,8 @@ class Task(ABC):
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Start positions and goals, each ``(M, goal_dim)``."""
+        """Start positions as :meth:`place` takes them (by default one row per placeable region) and the goals of all
+        ``M`` regions ``(M, goal_dim)``, in region order."""
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Cache ids after the scene is compiled (for state the regions do not own)."""
@@ -58,10 +62,21 @@ class Task(ABC):
         return True
 
     def reset(self, rng: np.random.Generator) -> None:
-        positions, self.goals = self.sample(rng)
-        for region, position in zip(self.regions, positions, strict=True):
-            region.set_position(position)
+        """Sample the starts and goals (the task's only random draws), put the regions at their starts and show the
+        goals."""
+        starts, self.goals = self.sample(rng)
+        self.place(starts)
         self.scene.show_goals(self.goals)
+
+    def place(self, starts: np.ndarray) -> None:
+        """Put every region at its start: the placeable ones at their rows of ``starts``, the others in their own
+        start state. Tasks whose regions ride on one body they pose themselves override this."""
+        placeable = [region for region in self.regions if region.placeable]
+        for region, position in zip(placeable, starts, strict=True):
+            region.set_position(position)
+        for region in self.regions:
+            if not region.placeable:
+                region.return_to_rest()
 
     @property
     def required_regions(self) -> np.ndarray:

@@ -62,11 +62,6 @@ class SliderTask(Task):
         return bool(np.linalg.norm(position[:2] - knob[:2]) > 0.06)
 
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """The object's start (the panel is not placeable: it starts closed), and the goals of object and panel."""
         start, goal = self.sample_object(rng)
         return np.array([start]), np.array([goal, self.panel.open_goal()])
-
-    def reset(self, rng: np.random.Generator) -> None:
-        starts, self.goals = self.sample(rng)
-        self.object.set_position(starts[0])
-        self.panel.close()
-        self.scene.show_goals(self.goals)
