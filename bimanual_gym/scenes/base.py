@@ -132,7 +132,7 @@ class TableScene(ABC):
             pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.8] * 3
         )
         self.robots: list[Robot] = self.make_robots()
-        self.regions: list[Region] = []
+        self._regions: list[Region] = []
         self._goal_markers: list[str] = []
         self._add_table()
         for robot in self.robots:
@@ -148,6 +148,16 @@ class TableScene(ABC):
         the object circle (14 with the default 20 cm circle and 5 cm blocks)."""
         ratio = (self.object_radius + self.min_object_separation / 2) / (self.min_object_separation / 2)
         return max(1, int(self.reliable_packing * ratio**2))
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """The regions in the order :meth:`add_region` added them (goal order), read-only.
+
+        The scene owns this list, the only one: adding a region to the model, its goal marker and its binding on
+        :meth:`compile` are one step, so the list is complete and in marker order by construction. Tasks read it
+        (:attr:`Task.regions <bimanual_gym.tasks.base.Task.regions>` is this tuple) and never keep a copy.
+        """
+        return tuple(self._regions)
 
     @property
     def control_dt(self) -> float:
@@ -182,7 +192,7 @@ class TableScene(ABC):
     def add_region(self, region: Region, goal_marker: bool = True) -> Region:
         """Add a region (and a transparent goal marker of its colour) to the scene before compilation."""
         region.attach(self.spec)
-        self.regions.append(region)
+        self._regions.append(region)
         if goal_marker:
             kind, size = self._goal_marker_size()
             # A mocap body per marker: MuJoCo does not recompute world-body sites after model.site_pos changes.
@@ -201,7 +211,7 @@ class TableScene(ABC):
         self.data = mujoco.MjData(self.model)
         for robot in self.robots:
             robot.bind(self.model, self.data)
-        for region in self.regions:
+        for region in self._regions:
             region.bind(self.model, self.data, self.control_dt)
         self.goal_mocap_ids = np.array([self.model.body(name).mocapid[0] for name in self._goal_markers], dtype=int)
         self._home_qpos = self._settle_home()

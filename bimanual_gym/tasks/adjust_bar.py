@@ -73,14 +73,13 @@ class AdjustBar(Task):
         half, cap, w = self.length / 2, self.cap_half_length, self.half_width
         density_mass = self.mass / 3  # caps and middle share the mass; the inertia is that of a uniform bar anyway
         body.add_geom(name="bar/middle", type=BOX, size=[half - 2 * cap, w, w], mass=density_mass, rgba=list(BAR_RGBA))
-        self.regions = []
         for index, sign in enumerate((-1.0, 1.0)):
             cap_name = f"bar/cap{index}"
             body.add_geom(name=cap_name, type=BOX, pos=[sign * (half - cap), 0, 0], size=[cap, w, w],
                           mass=density_mass, rgba=[0.1, 0.25, 0.6, 1])  # fmt: skip
             body.add_site(name=f"bar/end{index}", pos=[sign * half, 0, 0])
             end = BarEnd(f"bar/end{index}", (0.2, 0.45, 0.95, 1.0), cap_name)
-            self.regions.append(self.scene.add_region(end))
+            self.scene.add_region(end)
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         joint = model.joint("bar")

@@ -36,8 +36,13 @@ class Task(ABC):
 
     def __init__(self, scene: TableScene) -> None:
         self.scene = scene
-        self.regions: list[Region] = []
         self.goals = np.zeros((0, scene.goal_dim))
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """The task's regions in goal order: a read-only view of the scene's list (:attr:`TableScene.regions
+        <bimanual_gym.scenes.base.TableScene.regions>`), which :meth:`build` fills with ``scene.add_region``."""
+        return self.scene.regions
 
     @property
     @abstractmethod
@@ -129,4 +134,4 @@ class ObjectsTask(Task):
 
     def build(self) -> None:
         for index in range(self.n_objects):
-            self.regions.append(self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index))))
+            self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index)))

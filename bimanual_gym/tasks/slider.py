@@ -44,14 +44,13 @@ class SliderTask(Task):
     def build(self) -> None:
         self.object: Region = self.scene.add_region(self.scene.make_object("object0", palette_rgba(0)))
         self.build_fixed()
-        self.panel = self.make_panel()
+        self.panel = self.make_panel()  # region 1, after the object: the scene keeps regions in the order added
         self.scene.add_region(self.panel)
         # The joint carries the panel; letting it also rub on the walls it overlaps or the table it stands on would only
         # add friction (with the hard panel contacts, enough to jam it).
         for support in ("world", "table"):
             if self.scene.spec.body(support) is not None:
                 self.scene.spec.add_exclude(bodyname1=f"{self.panel.name}/panel", bodyname2=support)
-        self.regions = [self.object, self.panel]
 
     @property
     def required_regions(self) -> np.ndarray:
