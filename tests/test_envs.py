@@ -305,6 +305,34 @@ def test_envs_pickle_and_deepcopy(env_id, n_objects):
     assert copies[0].unwrapped.data is not env.unwrapped.data
 
 
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_scenes_state_their_capabilities_and_own_the_regions(env_id):
+    env = gym.make(env_id).unwrapped
+    capabilities = env.scene.capabilities
+    assert env.scene.goal_dim == env.layout.goal_dim == (2 if capabilities.planar else 3)
+    assert all(region.planar == capabilities.planar for region in env.regions)
+    # One list of regions, the scene's: the task's and the env's are read-only views of it, in goal order.
+    assert env.task.regions == env.scene.regions == tuple(env.regions)
+    assert len(env.scene.goal_mocap_ids) == len(env.regions)
+    with pytest.raises(AttributeError):
+        env.task.regions = ()
+
+
+def test_task_reset_places_objects_and_closes_panels():
+    env = gym.make("BimanualPointPushDoor-v0").unwrapped
+    env.reset(seed=0)
+    task, panel, data = env.task, env.task.panel, env.data
+    data.qpos[panel.qpos_adr], data.qvel[panel.dof_adr] = panel.travel, 1.0  # held open and moving
+    task.reset(np.random.default_rng(3))
+    assert task.object.placeable and not panel.placeable
+    assert panel.opening() == 0.0 and data.qvel[panel.dof_adr] == 0.0
+    starts, goals = task.sample(np.random.default_rng(3))  # the same draws as the reset's
+    np.testing.assert_array_equal(data.qpos[task.object.qpos_adr], starts[0])
+    np.testing.assert_array_equal(task.goals, goals)
+    with pytest.raises(NotImplementedError, match="not placeable"):
+        panel.set_position(starts[0])
+
+
 def run_python(code):
     import subprocess
     import sys
