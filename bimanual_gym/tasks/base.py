@@ -28,13 +28,21 @@ def check_object_room(scene: TableScene, n_points: int, what: str = "n_objects")
 class Task(ABC):
     """Adds its regions to a scene and samples their start positions and goals on reset.
 
+    On reset every placeable region (a free object) is placed at a sampled start and every other region returns to
+    its own start state (a panel closed), see :attr:`Region.placeable <bimanual_gym.regions.Region.placeable>`.
+
     :param scene: the scene to build in (not yet compiled)
     """
 
     def __init__(self, scene: TableScene) -> None:
         self.scene = scene
-        self.regions: list[Region] = []
         self.goals = np.zeros((0, scene.goal_dim))
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """The task's regions in goal order: a read-only view of the scene's list (:attr:`TableScene.regions
+        <bimanual_gym.scenes.base.TableScene.regions>`), which :meth:`build` fills with ``scene.add_region``."""
+        return self.scene.regions
 
     @property
     @abstractmethod
@@ -47,7 +55,8 @@ class Task(ABC):
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Start positions and goals, each ``(M, goal_dim)``."""
+        """Start positions as :meth:`place` takes them (by default one row per placeable region) and the goals of all
+        ``M`` regions ``(M, goal_dim)``, in region order."""
 
     def bind(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Cache ids after the scene is compiled (for state the regions do not own)."""
@@ -58,10 +67,21 @@ class Task(ABC):
         return True
 
     def reset(self, rng: np.random.Generator) -> None:
-        positions, self.goals = self.sample(rng)
-        for region, position in zip(self.regions, positions, strict=True):
-            region.set_position(position)
+        """Sample the starts and goals (the task's only random draws), put the regions at their starts and show the
+        goals."""
+        starts, self.goals = self.sample(rng)
+        self.place(starts)
         self.scene.show_goals(self.goals)
+
+    def place(self, starts: np.ndarray) -> None:
+        """Put every region at its start: the placeable ones at their rows of ``starts``, the others in their own
+        start state. Tasks whose regions ride on one body they pose themselves override this."""
+        placeable = [region for region in self.regions if region.placeable]
+        for region, position in zip(placeable, starts, strict=True):
+            region.set_position(position)
+        for region in self.regions:
+            if not region.placeable:
+                region.return_to_rest()
 
     @property
     def required_regions(self) -> np.ndarray:
@@ -114,4 +134,4 @@ class ObjectsTask(Task):
 
     def build(self) -> None:
         for index in range(self.n_objects):
-            self.regions.append(self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index))))
+            self.scene.add_region(self.scene.make_object(f"object{index}", palette_rgba(index)))
