@@ -13,6 +13,10 @@ checked with the scripted two-robot controllers (:mod:`bimanual_gym.scripted`) o
   (first success at step 59 on average, 95 at most) within the task's default 100 steps, and the same 20/40 with
   300 steps: the episode length is not what limits it. A lone robot never succeeds (``tests/test_cooperation.py``).
 
+Measured again on 2026-12-14, with the same geometry and seeds, after the reliability fixes to the envs (disc starts
+kept clear of the points, contact settings): 2 discs 39/40 (first success at step 26 on average, 52 at most); 1 / 3 /
+4 discs 40/40, 15/40, 9/40; Push with Door 22/40 (step 60 on average, 95 at most).
+
 Reproduce the check with :func:`scripted_check`, e.g. ``scripted_check(*config_kwargs("point_rearrange", 3))``.
 """
 
