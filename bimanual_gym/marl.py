@@ -28,6 +28,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from bimanual_gym.registration import ENV_IDS
+
 try:
     from pettingzoo import ParallelEnv
 except ImportError as error:  # pragma: no cover - exercised only without the extra
@@ -43,10 +45,8 @@ def parallel_env(env_id: str, **kwargs: Any) -> BimanualParallelEnv:
     :param env_id: a registered bimanual_gym ID (see :data:`bimanual_gym.ENV_IDS`)
     :param kwargs: passed to ``gym.make`` (``max_episode_steps``, ``n_objects``, ``render_mode``, ...)
     """
-    import bimanual_gym
-
-    if env_id not in bimanual_gym.ENV_IDS:
-        raise ValueError(f"env_id must be one of {bimanual_gym.ENV_IDS}, got {env_id!r}")
+    if env_id not in ENV_IDS:
+        raise ValueError(f"env_id must be one of {ENV_IDS}, got {env_id!r}")
     return BimanualParallelEnv(gym.make(env_id, **kwargs))
 
 
