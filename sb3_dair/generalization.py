@@ -40,11 +40,11 @@ import bimanual_gym
 from bimanual_gym.metrics import aggregate
 from sb3_dair.cli import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
 from sb3_dair.evaluation import evaluate_bimanual, load_model
+from sb3_dair.tools.config_files import read_yaml
 from sb3_dair.tools.files import atomic_write_text
 from sb3_dair.tools.tables import frame
 from sb3_dair.tools.tables import to_markdown as to_table_markdown
 from sb3_dair.tools.tables import write_table as write_frame
-from sb3_dair.zoo.config import read_yaml
 
 #: the columns of the paper's Tables 1 (Stack Tower) and 2 (Rearrange)
 PAPER_SETTINGS: dict[str, list[Any]] = {

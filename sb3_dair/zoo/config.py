@@ -1,4 +1,5 @@
-"""Reading and validating the zoo config files in ``zoo_configs/`` (catches typos before a long run does)."""
+"""Checking the zoo config files in ``zoo_configs/`` (catches typos before a long run does). The files are read by
+:mod:`sb3_dair.tools.config_files`; the curriculum files' schema is :mod:`sb3_dair.tools.curriculum_file`."""
 
 from __future__ import annotations
 
@@ -7,13 +8,14 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import yaml
 from gymnasium.envs.registration import load_env_creator
 from rl_zoo3.utils import ALGOS, get_callback_list, get_class_by_name
 
 import bimanual_gym
-from sb3_dair.tools.algorithms import CONFIG_ALGOS
-from sb3_dair.tools.args import parse_value
+from sb3_dair.tools.algorithms import ALGORITHMS, CONFIG_ALGOS
+from sb3_dair.tools.config_files import EVALUATED_KEYS, evaluate_value, read_yaml
+from sb3_dair.tools.config_files import load_entry as load_entry  # re-exported: it was defined here
+from sb3_dair.tools.curriculum_file import load_curriculum
 
 #: hyper-parameter keys rl_zoo3's ExperimentManager consumes itself (the others go to the algorithm's constructor)
 ZOO_ONLY_KEYS = frozenset(
@@ -31,9 +33,6 @@ ZOO_ONLY_KEYS = frozenset(
         "noise_std",
     }
 )
-#: keys rl_zoo3 evaluates as Python when they are strings; :class:`~sb3_dair.zoo.experiment.ZooExperimentManager`
-#: parses them with :func:`sb3_dair.tools.args.parse_value` first, so rl_zoo3 never ``eval``s them
-EVALUATED_KEYS = ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs", "monitor_kwargs", "normalize")
 #: constructor arguments the algorithm passes to its policy / replay buffer itself
 _POLICY_SET_BY_ALGO = frozenset({"observation_space", "action_space", "lr_schedule"})
 _BUFFER_SET_BY_ALGO = frozenset({"buffer_size", "observation_space", "action_space", "device", "n_envs", "env"})
@@ -65,37 +64,9 @@ def config_algo(path: str | Path) -> str:
     return CONFIG_ALGOS[stem]
 
 
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    with open(path) as file:
-        content = yaml.safe_load(file)
-    if not isinstance(content, dict):
-        raise ValueError(f"{path}: expected a mapping of env IDs, got {type(content).__name__}")
-    return content
-
-
-def evaluate_value(value: Any, where: str = "config value") -> Any:
-    """The value a string of :data:`EVALUATED_KEYS` stands for (:func:`sb3_dair.tools.args.parse_value`: literals
-    and allowed names, never ``eval``); other values are returned unchanged."""
-    return parse_value(value, where=where) if isinstance(value, str) else value
-
-
-def load_entry(path: str | Path, env_id: str) -> dict[str, Any]:
-    """The hyper-parameters of ``env_id`` in a zoo config, :data:`EVALUATED_KEYS` parsed (:func:`evaluate_value`)."""
-    content = read_yaml(path)
-    if env_id not in content:
-        raise ValueError(f"{path}: no entry for {env_id} (has: {sorted(content)})")
-    entry = dict(content[env_id])
-    for key in EVALUATED_KEYS:
-        if key in entry:
-            entry[key] = evaluate_value(entry[key], f"{path}: {env_id}.{key}")
-    return entry
-
-
 def zoo_algo_class(algo: str) -> type:
     """The class of an rl_zoo3 algorithm name: sb3_dair's registry first (no :func:`register_algos` needed, e.g. for
     ``python -m sb3_dair.zoo check``), then rl_zoo3's ``ALGOS``."""
-    from sb3_dair.tools.algorithms import ALGORITHMS
-
     return ALGORITHMS[algo].load_class() if algo in ALGORITHMS else ALGOS[algo]
 
 
@@ -141,13 +112,11 @@ def check_config(path: str | Path) -> list[str]:
     """Problems of a file in ``zoo_configs/`` (an empty list when it is fine).
 
     Algorithm files (``dair.yml``, ``attention_cpu.yml``, ...) are checked with :func:`check_entry`; curriculum files
-    (``curriculum*.yml``) with :func:`sb3_dair.curriculum.load_curriculum`.
+    (``curriculum*.yml``) with :func:`sb3_dair.tools.curriculum_file.load_curriculum`.
     """
     try:
         content = read_yaml(path)
         if Path(path).stem.startswith("curriculum"):
-            from sb3_dair.curriculum import load_curriculum
-
             problems = [
                 f"{env_id}: not a registered bimanual_gym env"
                 for env_id in content
