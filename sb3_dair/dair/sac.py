@@ -11,6 +11,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples, GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
+from sb3_dair.common.transfer import load_transferred
 from sb3_dair.common.utils import frozen
 from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
@@ -220,9 +221,7 @@ class SAC(RemembersTask, sb3.SAC):
     def load_transfer(cls, path: str, env: GymEnv | str, device: str = "auto", **kwargs: Any) -> SAC:
         """Load a model saved with ``M`` objects onto the same task with ``M'`` objects (see
         :func:`sb3_dair.dair.transfer.transfer`); ``ValueError`` when the task layout differs."""
-        from sb3_dair.dair.transfer import transfer
-
-        return transfer(path, env, device=device, **kwargs)
+        return load_transferred(cls, path, env, device=device, **kwargs)
 
     def get_attention(
         self, observation: dict[str, np.ndarray], network: str = "actor", actions: np.ndarray | None = None

@@ -11,35 +11,11 @@ from __future__ import annotations
 import os
 from typing import Any
 
-import gymnasium as gym
-from gymnasium import spaces
 from stable_baselines3.common.type_aliases import GymEnv
 
-from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.transfer import check_transferable as check_transferable  # re-exported: it was defined here
+from sb3_dair.common.transfer import load_transferred
 from sb3_dair.dair.sac import SAC
-from sb3_dair.tools.model_files import load_zip, read_raw_data, resolve_model_path, saved_spaces
-from sb3_dair.tools.task_record import check_task
-
-
-def check_transferable(
-    source_obs: spaces.Space, source_action: spaces.Space, target_obs: spaces.Space, target_action: spaces.Space
-) -> None:
-    """Raise a ``ValueError`` naming every difference other than the number of regions ``M``."""
-    source, target = EntityLayout.from_space(source_obs), EntityLayout.from_space(target_obs)
-    fields = ("n_robots", "robot_dim", "region_state_dim", "goal_dim")
-    problems = [
-        f"{name}: model {getattr(source, name)}, env {getattr(target, name)}"
-        for name in fields
-        if getattr(source, name) != getattr(target, name)
-    ]
-    if source_action != target_action:
-        problems.append(f"action space: model {source_action}, env {target_action}")
-    if problems:
-        raise ValueError(
-            "cannot transfer: the env is not the model's task with another number of objects ("
-            + "; ".join(problems)
-            + "). Only the number of interaction regions M may differ."
-        )
 
 
 def transfer(
@@ -66,12 +42,4 @@ def transfer(
     :return: the model, bound to ``env``
     :raises ValueError: when the task layout (agents, entity widths, action space) or the recorded task differs
     """
-    if isinstance(env, str):
-        env = gym.make(env)
-    path = resolve_model_path(path)
-    raw = read_raw_data(path)
-    observation_space, action_space = saved_spaces(raw, path)
-    check_transferable(observation_space, action_space, env.observation_space, env.action_space)
-    check_task(raw, env, path, allow_other_task)
-    custom_objects = {**kwargs.pop("custom_objects", {}), "observation_space": env.observation_space}
-    return load_zip(SAC, path, env, trust_model=trust_model, device=device, custom_objects=custom_objects, **kwargs)  # type: ignore[return-value]
+    return load_transferred(SAC, path, env, allow_other_task, trust_model=trust_model, device=device, **kwargs)
