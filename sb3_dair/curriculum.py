@@ -47,7 +47,6 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
-from sb3_dair.cli import add_threads_arg, set_threads
 from sb3_dair.evaluation import evaluate_bimanual
 from sb3_dair.tools.args import parse_pairs
 from sb3_dair.tools.config_files import load_entry, read_yaml
@@ -63,6 +62,7 @@ from sb3_dair.tools.files import (
     truncate_rows,
 )
 from sb3_dair.tools.model_files import read_raw_data
+from sb3_dair.tools.options import add_threads_arg, set_threads
 from sb3_dair.tools.run_files import load_replay_buffer
 from sb3_dair.tools.task_record import remember_task
 

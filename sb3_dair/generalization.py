@@ -38,10 +38,11 @@ import gymnasium as gym
 
 import bimanual_gym
 from bimanual_gym.metrics import aggregate
-from sb3_dair.cli import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
-from sb3_dair.evaluation import evaluate_bimanual, load_model
+from sb3_dair.evaluation import evaluate_bimanual, load_model, read_model_data
+from sb3_dair.tools.algorithms import algorithm_class
 from sb3_dair.tools.config_files import read_yaml
 from sb3_dair.tools.files import atomic_write_text
+from sb3_dair.tools.options import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
 from sb3_dair.tools.tables import frame
 from sb3_dair.tools.tables import to_markdown as to_table_markdown
 from sb3_dair.tools.tables import write_table as write_frame
@@ -149,8 +150,6 @@ def check_manifest(manifest: Any, base: str | Path = ".") -> Manifest:
     :raises ValueError: unknown keys, missing ``env`` / ``methods``, bad types, unknown env, unreadable model files
     :raises FileNotFoundError: a model file or curriculum folder that does not exist
     """
-    from sb3_dair.evaluation import read_model_data
-
     if not isinstance(manifest, dict):
         raise ValueError(f"a manifest is a mapping, got {type(manifest).__name__}")
     if unknown := set(manifest) - MANIFEST_KEYS:
@@ -195,9 +194,6 @@ def evaluate_cell(
 
     :param load_kwargs: ``trust_model`` / ``allow_other_task`` of :func:`sb3_dair.evaluation.load_model`
     """
-    from sb3_dair.evaluation import read_model_data
-    from sb3_dair.tools.algorithms import algorithm_class
-
     summaries, successes = [], []
     for path in paths:
         data = read_model_data(path)
