@@ -94,49 +94,60 @@ def write_results(path: Path, result: dict[str, Any]) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from sb3_dair.evaluation import evaluate_episodes, load_model
+    from sb3_dair.evaluation import load_model
 
     if args.output is not None and args.output.suffix.lower() not in (".json", ".csv"):
         raise ValueError(f"--output must end with .json or .csv, got {args.output.name!r}")
     env_kwargs = parse_env_kwargs(args.env_kwargs)
     env = make_env(args.env, env_kwargs)
-    loaded = [
-        load_model(path, env, args.algo, **_trust(args)) for path in args.models
-    ]  # all checked before any episode
-    models = []
-    for path, (model, algo, transferred) in zip(args.models, loaded, strict=True):
-        episodes = evaluate_episodes(
-            model,
-            env,
-            args.episodes,
-            args.seed,
-            conflict_distance=args.conflict_distance,
-            progress_bar=not args.no_progress,
-            description=Path(path).name,
-        )
-        row = {"model": str(path), "algo": algo, "transferred": transferred, **summarize(episodes)}
-        models.append({**row, "episode_metrics": [asdict(e) for e in episodes]})
-    result: dict[str, Any] = {
+    loaded = [load_model(path, env, args.algo, **_trust(args)) for path in args.models]  # all checked first
+    models = [_evaluate_model(args, env, path, *model) for path, model in zip(args.models, loaded, strict=True)]
+    result = _evaluation_result(args, env_kwargs, models)
+    print(f"{args.env} {env_kwargs or ''}: {args.episodes} deterministic episodes per model, seeds from {args.seed}")
+    print(format_table([*models, *([result["aggregate"]] if result["aggregate"] else [])]))
+    if args.output is not None:
+        write_results(args.output, result)
+        print(f"wrote {args.output}")
+    env.close()
+    return 0
+
+
+def _evaluate_model(
+    args: argparse.Namespace, env: Any, path: str, model: Any, algo: str, transferred: bool
+) -> dict[str, Any]:
+    """One model's summary row and its episodes (``episode_metrics``)."""
+    from sb3_dair.evaluation import evaluate_episodes
+
+    episodes = evaluate_episodes(
+        model,
+        env,
+        args.episodes,
+        args.seed,
+        conflict_distance=args.conflict_distance,
+        progress_bar=not args.no_progress,
+        description=Path(path).name,
+    )
+    row = {"model": str(path), "algo": algo, "transferred": transferred, **summarize(episodes)}
+    return {**row, "episode_metrics": [asdict(e) for e in episodes]}
+
+
+def _evaluation_result(
+    args: argparse.Namespace, env_kwargs: dict[str, Any], models: list[dict[str, Any]]
+) -> dict[str, Any]:
+    """What ``--output`` records: the settings, every model's row and, for several models, their aggregate."""
+    aggregated = None
+    if len(models) > 1:
+        algos = "/".join(sorted({m["algo"] for m in models}))
+        aggregated = {"model": f"all ({len(models)} models)", "algo": algos, **aggregate(models)}
+    return {
         "env": args.env,
         "env_kwargs": env_kwargs,
         "episodes": args.episodes,
         "seed": args.seed,
         "conflict_distance": args.conflict_distance,
         "models": models,
-        "aggregate": None,
+        "aggregate": aggregated,
     }
-    rows = list(models)
-    if len(models) > 1:
-        algos = sorted({m["algo"] for m in models})
-        result["aggregate"] = {"model": f"all ({len(models)} models)", "algo": "/".join(algos), **aggregate(models)}
-        rows.append(result["aggregate"])
-    print(f"{args.env} {env_kwargs or ''}: {args.episodes} deterministic episodes per model, seeds from {args.seed}")
-    print(format_table(rows))
-    if args.output is not None:
-        write_results(args.output, result)
-        print(f"wrote {args.output}")
-    env.close()
-    return 0
 
 
 def _attention_episode(args: argparse.Namespace, **env_extra: Any):
