@@ -47,7 +47,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
-from sb3_dair.evaluation import evaluate_bimanual
+from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.tools.args import parse_pairs
 from sb3_dair.tools.config_files import load_entry, read_yaml
 from sb3_dair.tools.curriculum_file import Curriculum, Stage, load_curriculum
@@ -65,6 +65,9 @@ from sb3_dair.tools.model_files import read_raw_data
 from sb3_dair.tools.options import add_threads_arg, set_threads
 from sb3_dair.tools.run_files import load_replay_buffer
 from sb3_dair.tools.task_record import remember_task
+from sb3_dair.zoo.config import check_entry
+from sb3_dair.zoo.experiment import ZooExperimentManager
+from sb3_dair.zoo.registration import register_algos
 
 
 class StopOnSuccess(BaseCallback):
@@ -132,8 +135,6 @@ def check_run(
 ) -> dict[str, Any]:
     """Everything a run needs, checked before any work: the zoo config entry (its problems, see
     :func:`sb3_dair.zoo.config.check_entry`), the overrides, no ``normalize``; returns the entry's ``env_kwargs``."""
-    from sb3_dair.zoo.config import check_entry
-
     content = read_yaml(conf_file)
     if env_id not in content:
         raise ValueError(f"{conf_file}: no entry for {env_id} (has: {sorted(content)})")
@@ -159,8 +160,13 @@ class _StageRun:
     stage: Stage
     env_id: str
     folder: Path
+    env_kwargs: dict[str, Any]  # the entry's, then the stage's, then its n_objects
     start_from: str = ""
     done_steps: int = 0
+
+    @property
+    def remaining(self) -> int:
+        return self.stage.n_timesteps - self.done_steps
 
     @property
     def model_path(self) -> Path:
@@ -221,91 +227,178 @@ def _continue_monitor_clocks(model: BaseAlgorithm) -> None:
                 env.t_start = json.loads(file.readline()[1:])["t_start"]
 
 
-def _train_stage(
-    run: _StageRun,
-    manager_kwargs: dict[str, Any],
-    verbose: int,
-    progress_bar: bool,
-    on_stage_start: Callable[[int, BaseAlgorithm], None] | None,
-    callbacks: Sequence[BaseCallback],
-    trust_model: bool,
-) -> tuple[BaseAlgorithm, bool, float]:
-    """Train (or continue) one stage and save its final model; returns the model, whether the success threshold
-    stopped it, and the training seconds."""
-    from sb3_dair.zoo.experiment import ZooExperimentManager
-
-    remaining = run.stage.n_timesteps - run.done_steps
-    _cut_logs(run)
-    manager = ZooExperimentManager(
-        n_timesteps=max(remaining, 1), trained_agent=run.start_from, verbose=verbose, **manager_kwargs
-    )
-    manager.trust_model = trust_model
-    # rl_zoo3 has no public way to choose the run folder: the curriculum's layout sets it
-    manager.save_path, manager.params_path = str(run.folder), str(run.folder / manager.env_name)
-    setup = manager.setup_experiment()
-    assert setup is not None
-    model = setup[0]
+def _restore_replay_buffer(run: _StageRun, model: BaseAlgorithm, trust_model: bool) -> None:
+    """Give a resumed stage the replay buffer saved with its checkpoint; without one, it collects
+    ``learning_starts`` samples again before training."""
+    if not run.done_steps:
+        return
     buffer = run.folder / f"rl_model_replay_buffer_{run.done_steps}_steps.pkl"
-    if run.done_steps and buffer.is_file() and trust_model:
+    if buffer.is_file() and trust_model:
         model.load_replay_buffer(buffer)  # type: ignore[attr-defined]
-    elif run.done_steps and buffer.is_file():
+    elif buffer.is_file():
         load_replay_buffer(model, buffer)
-    elif run.done_steps:  # a checkpoint without replay buffer: collect learning_starts samples again first
+    else:
         print(f"[curriculum] no replay buffer beside the checkpoint ({buffer.name}): it restarts empty")
         model.learning_starts += model.num_timesteps  # type: ignore[attr-defined]
-    _refill_episode_statistics(run, model)
-    if on_stage_start is not None:
-        on_stage_start(run.number, model)
-    stage = run.stage
-    stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
-    model.set_logger(resumable_logger(run.folder, stdout=bool(verbose)))
-    remember_task(model)
-    started = time.time()
-    try:
-        if remaining > 0:
-            stage_callbacks = [*manager.callbacks, *callbacks, *([stopper] if stopper else [])]
-            model.learn(
-                remaining, callback=stage_callbacks, reset_num_timesteps=run.done_steps == 0, progress_bar=progress_bar
-            )
-    except KeyboardInterrupt:
-        path = save_checkpoint(model, run.folder, replay_buffer=True, log_folder=run.folder)
-        print(f"[curriculum] interrupted: checkpoint {path.name}; run again to resume")
-        raise
-    finally:
-        assert model.env is not None
-        model.env.close()
-    save_model(model, run.model_path)
-    return model, bool(stopper and stopper.reached), round(time.time() - started, 1)
 
 
-def _evaluate_stage(
-    run: _StageRun,
-    model: BaseAlgorithm | None,
-    algo: str,
-    env_kwargs: dict[str, Any],
-    curriculum: Curriculum,
-    seed: int,
-    training: dict[str, Any],
-    trust_model: bool = False,
-) -> dict[str, Any]:
-    """Evaluate a stage's final model (``model``, or loaded from its zip) and write its ``metrics.json``."""
-    from sb3_dair.evaluation import load_model
+@dataclasses.dataclass(frozen=True)
+class _CurriculumRun:
+    """One call of :func:`run_curriculum` (its arguments are documented there), with one method per step of a stage:
+    resume, set up, train, evaluate, record."""
 
-    env = gym.make(run.env_id, **env_kwargs)
-    if model is None:
-        model, _, _ = load_model(run.model_path, env, algo=algo, trust_model=trust_model)
-    evaluation = evaluate_bimanual(model, env, n_episodes=curriculum.eval_episodes, seed=seed)
-    env.close()
-    metrics = {
-        "stage": run.number,
-        **dataclasses.asdict(run.stage),
-        "num_timesteps": int(model.num_timesteps),
-        **training,
-        "model": str(run.model_path),
-        "evaluation": evaluation,
-    }
-    atomic_write_text(run.metrics_path, json.dumps(metrics, indent=2))
-    return metrics
+    algo: str
+    env_id: str
+    conf_file: str
+    curriculum: Curriculum
+    log_folder: str | Path
+    entry_env_kwargs: dict[str, Any]  # the zoo config entry's (see check_run)
+    seed: int
+    save_freq: int
+    eval_freq: int
+    device: str
+    verbose: int
+    progress_bar: bool
+    hyperparams: dict[str, Any] | None
+    on_stage_start: Callable[[int, BaseAlgorithm], None] | None
+    callbacks: Sequence[BaseCallback]
+    trust_model: bool
+
+    @property
+    def root(self) -> Path:
+        return Path(self.log_folder) / self.algo
+
+    def run(self) -> list[dict[str, Any]]:
+        """Every stage in turn, each starting from the previous one's final model; the metrics of every stage."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        results: list[dict[str, Any]] = []
+        previous_model = ""
+        for number, stage in enumerate(self.curriculum.stages, start=1):
+            env_kwargs = {**self.entry_env_kwargs, **stage.env_kwargs, "n_objects": stage.n_objects}
+            folder = self.root / f"{self.env_id}_{number}"
+            run = _StageRun(number, stage, self.env_id, folder, env_kwargs, start_from=previous_model)
+            finished = self._finished(run)
+            results.append(finished if finished is not None else self._train_and_evaluate(run))
+            previous_model = str(run.model_path)
+            self._record(results)
+        return results
+
+    def _header(self, run: _StageRun) -> str:
+        return f"[curriculum] stage {run.number}/{len(self.curriculum.stages)}: {run.stage.n_objects} object(s)"
+
+    def _finished(self, run: _StageRun) -> dict[str, Any] | None:
+        """Resume a finished stage: its recorded metrics, or those of its final model evaluated again when its
+        evaluation did not complete; ``None`` when it still has to train (a finished stage is never retrained)."""
+        if run.metrics_path.exists():
+            print(f"{self._header(run)}: done before, skipped ({run.metrics_path})")
+            return json.loads(run.metrics_path.read_text())
+        if run.model_path.exists() and checkpoint_problem(run.model_path) is None:
+            print(f"{self._header(run)}: trained before, evaluating {run.model_path}")
+            return self._evaluate(run, None, {})
+        return None
+
+    def _train_and_evaluate(self, run: _StageRun) -> dict[str, Any]:
+        self._resume(run)
+        manager, model = self._set_up(run)
+        stopped, seconds = self._train(run, manager, model)
+        metrics = self._evaluate(run, model, {"stopped_at_threshold": stopped, "train_seconds": seconds})
+        print(f"[curriculum] stage {run.number} done: success {metrics['evaluation']['success_rate']:.2f}")
+        return metrics
+
+    def _resume(self, run: _StageRun) -> None:
+        """Resume an interrupted stage: from the newest checkpoint that loads, with its sample count."""
+        if (checkpoint := latest_checkpoint(run.folder)) is not None:
+            run.start_from, run.done_steps = str(checkpoint[0]), checkpoint[1]
+        done = f"{run.done_steps}/{run.stage.n_timesteps} samples done"
+        print(f"{self._header(run)}, {done}, from {run.start_from or 'scratch'}")
+
+    def _set_up(self, run: _StageRun) -> tuple[ZooExperimentManager, BaseAlgorithm]:
+        """Set up a stage: the zoo's model (new, carried from the previous stage, or resumed with its replay buffer,
+        episode statistics and logs), logging to the stage's ``progress.csv``."""
+        hyperparams = {
+            **(self.hyperparams or {}),
+            **_append_monitor(self.conf_file, self.env_id, run.folder),
+            "env_kwargs": run.env_kwargs,
+        }
+        _cut_logs(run)
+        manager = self._manager(run, hyperparams)
+        setup = manager.setup_experiment()
+        assert setup is not None
+        model = setup[0]
+        _restore_replay_buffer(run, model, self.trust_model)
+        _refill_episode_statistics(run, model)
+        if self.on_stage_start is not None:
+            self.on_stage_start(run.number, model)
+        model.set_logger(resumable_logger(run.folder, stdout=bool(self.verbose)))
+        remember_task(model)
+        return manager, model
+
+    def _manager(self, run: _StageRun, hyperparams: dict[str, Any]) -> ZooExperimentManager:
+        args = _stage_args(
+            self.algo, self.env_id, self.conf_file, run.env_kwargs, self.seed,
+            curriculum_stage=run.number, trained_agent=run.start_from,
+        )  # fmt: skip
+        manager = ZooExperimentManager(
+            args=args, algo=self.algo, env_id=self.env_id, log_folder=str(self.log_folder),
+            n_timesteps=max(run.remaining, 1), eval_freq=self.eval_freq, save_freq=self.save_freq,
+            hyperparams=hyperparams, env_kwargs=run.env_kwargs, trained_agent=run.start_from, seed=self.seed,
+            verbose=self.verbose, device=self.device, config=self.conf_file,
+        )  # fmt: skip
+        manager.trust_model = self.trust_model
+        manager.use_run_folder(run.folder)  # the curriculum's layout: ENV_k is stage k, resumed in place
+        return manager
+
+    def _train(self, run: _StageRun, manager: ZooExperimentManager, model: BaseAlgorithm) -> tuple[bool, float]:
+        """Train a stage's remaining samples and save its final model (a checkpoint to resume from on Ctrl-C);
+        returns whether the success threshold stopped it and the training seconds."""
+        # Not rl_zoo3's ExperimentManager.learn (2.9.2): it restarts the step count (a resumed stage continues it)
+        # and swallows KeyboardInterrupt (an interrupted stage writes a checkpoint and stops the curriculum).
+        stage = run.stage
+        stopper = StopOnSuccess(stage.success_threshold, stage.success_window) if stage.success_threshold else None
+        started = time.time()
+        try:
+            if run.remaining > 0:
+                callbacks = [*manager.callbacks, *self.callbacks, *([stopper] if stopper else [])]
+                model.learn(
+                    run.remaining,
+                    callback=callbacks,
+                    reset_num_timesteps=run.done_steps == 0,
+                    progress_bar=self.progress_bar,
+                )
+        except KeyboardInterrupt:
+            path = save_checkpoint(model, run.folder, replay_buffer=True, log_folder=run.folder)
+            print(f"[curriculum] interrupted: checkpoint {path.name}; run again to resume")
+            raise
+        finally:
+            assert model.env is not None
+            model.env.close()
+        save_model(model, run.model_path)  # atomic; the curriculum saves no replay buffer and refuses VecNormalize
+        return bool(stopper and stopper.reached), round(time.time() - started, 1)
+
+    def _evaluate(self, run: _StageRun, model: BaseAlgorithm | None, training: dict[str, Any]) -> dict[str, Any]:
+        """Evaluate a stage's final model (``model``, or loaded from its zip) and write its ``metrics.json``."""
+        env = gym.make(run.env_id, **run.env_kwargs)
+        if model is None:
+            model, _, _ = load_model(run.model_path, env, algo=self.algo, trust_model=self.trust_model)
+        evaluation = evaluate_bimanual(model, env, n_episodes=self.curriculum.eval_episodes, seed=self.seed)
+        env.close()
+        metrics = {
+            "stage": run.number,
+            **dataclasses.asdict(run.stage),
+            "num_timesteps": int(model.num_timesteps),
+            **training,
+            "model": str(run.model_path),
+            "evaluation": evaluation,
+        }
+        atomic_write_text(run.metrics_path, json.dumps(metrics, indent=2))
+        return metrics
+
+    def _record(self, results: list[dict[str, Any]]) -> None:
+        """Record the run in ``curriculum.json``: its stages and the ones completed."""
+        state = {"algo": self.algo, "env": self.env_id, "conf_file": self.conf_file, "seed": self.seed}
+        state["stages"] = [dataclasses.asdict(stage) for stage in self.curriculum.stages]
+        state["completed"] = [result["stage"] for result in results]
+        atomic_write_text(self.root / "curriculum.json", json.dumps(state, indent=2))
 
 
 def run_curriculum(
@@ -344,52 +437,14 @@ def run_curriculum(
     :param trust_model: let SB3 unpickle the models and replay buffers the run loads (by default none is unpickled)
     :return: the metrics of every stage
     """
-    from sb3_dair.zoo.registration import register_algos
-
     register_algos()
     entry_env_kwargs = check_run(algo, env_id, conf_file, curriculum, hyperparams)
-    root = Path(log_folder) / algo
-    root.mkdir(parents=True, exist_ok=True)
-    state: dict[str, Any] = {"algo": algo, "env": env_id, "conf_file": conf_file, "seed": seed}
-    state["stages"] = [dataclasses.asdict(stage) for stage in curriculum.stages]
-    results: list[dict[str, Any]] = []
-    previous_model = ""
-    for number, stage in enumerate(curriculum.stages, start=1):
-        run = _StageRun(number, stage, env_id, root / f"{env_id}_{number}", start_from=previous_model)
-        header = f"[curriculum] stage {number}/{len(curriculum.stages)}: {stage.n_objects} object(s)"
-        env_kwargs = {**entry_env_kwargs, **stage.env_kwargs, "n_objects": stage.n_objects}
-        if run.metrics_path.exists():
-            print(f"{header}: done before, skipped ({run.metrics_path})")
-            results.append(json.loads(run.metrics_path.read_text()))
-        elif run.model_path.exists() and checkpoint_problem(run.model_path) is None:
-            print(f"{header}: trained before, evaluating {run.model_path}")
-            results.append(_evaluate_stage(run, None, algo, env_kwargs, curriculum, seed, {}, trust_model))
-        else:
-            if (checkpoint := latest_checkpoint(run.folder)) is not None:
-                run.start_from, run.done_steps = str(checkpoint[0]), checkpoint[1]
-            print(f"{header}, {run.done_steps}/{stage.n_timesteps} samples done, from {run.start_from or 'scratch'}")
-            args = _stage_args(algo, env_id, conf_file, env_kwargs, seed, curriculum_stage=number)
-            args.trained_agent = run.start_from
-            stage_hyperparams = {
-                **(hyperparams or {}),
-                **_append_monitor(conf_file, env_id, run.folder),
-                "env_kwargs": env_kwargs,
-            }
-            manager_kwargs = dict(
-                args=args, algo=algo, env_id=env_id, log_folder=str(log_folder), eval_freq=eval_freq,
-                save_freq=save_freq, hyperparams=stage_hyperparams, env_kwargs=env_kwargs, seed=seed, device=device,
-                config=conf_file,
-            )  # fmt: skip
-            model, stopped, seconds = _train_stage(
-                run, manager_kwargs, verbose, progress_bar, on_stage_start, callbacks, trust_model
-            )
-            training = {"stopped_at_threshold": stopped, "train_seconds": seconds}
-            results.append(_evaluate_stage(run, model, algo, env_kwargs, curriculum, seed, training))
-            print(f"[curriculum] stage {number} done: success {results[-1]['evaluation']['success_rate']:.2f}")
-        previous_model = str(run.model_path)
-        state["completed"] = [result["stage"] for result in results]
-        atomic_write_text(root / "curriculum.json", json.dumps(state, indent=2))
-    return results
+    return _CurriculumRun(
+        algo=algo, env_id=env_id, conf_file=conf_file, curriculum=curriculum, log_folder=log_folder,
+        entry_env_kwargs=entry_env_kwargs, seed=seed, save_freq=save_freq, eval_freq=eval_freq, device=device,
+        verbose=verbose, progress_bar=progress_bar, hyperparams=hyperparams, on_stage_start=on_stage_start,
+        callbacks=callbacks, trust_model=trust_model,
+    ).run()  # fmt: skip
 
 
 def _append_monitor(conf_file: str, env_id: str, folder: Path) -> dict[str, Any]:
@@ -400,7 +455,7 @@ def _append_monitor(conf_file: str, env_id: str, folder: Path) -> dict[str, Any]
     return {"monitor_kwargs": {**monitor_kwargs, "override_existing": not resumed}}
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--algo", default="dair", help="zoo algorithm name whose weights carry (dair, attention)")
     parser.add_argument("--env", required=True, help="bimanual_gym env ID")
@@ -420,7 +475,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="let SB3 unpickle the models and replay buffers the run loads (runs code from them; by default none is)",
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
     try:
         set_threads(args)
         overrides = parse_pairs(args.hyperparams, ":", "-params")  # the zoo's syntax key:value, never eval'd

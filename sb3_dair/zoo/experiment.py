@@ -52,6 +52,18 @@ class ZooExperimentManager(ExperimentManager):
 
     trust_model: bool = False
 
+    def use_run_folder(self, folder: str | os.PathLike) -> None:
+        """Write this run into ``folder`` (model, logs, checkpoints; ``config.yml`` in ``folder/ENV``) instead of the
+        zoo's next free ``LOG/ALGO/ENV_<n>``. Call it before :meth:`setup_experiment`.
+
+        rl_zoo3 2.9.2 has no argument for this: its constructor derives ``save_path`` (and ``params_path`` under it)
+        from ``log_folder``, the algorithm and the next free run number, and everything after reads them; the
+        curriculum's stage ``k`` is ``ENV_k`` whatever else the folder holds, and an interrupted stage continues in
+        its own folder.
+        """
+        self.save_path = str(folder)
+        self.params_path = os.path.join(self.save_path, str(self.env_name))
+
     def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
         command_line, self.env_kwargs = self.env_kwargs, {}  # keep rl_zoo3 from replacing the config's env_kwargs
         hyperparams, saved_hyperparams = super().read_hyperparameters()
