@@ -65,32 +65,32 @@ class ZooExperimentManager(ExperimentManager):
         self.params_path = os.path.join(self.save_path, str(self.env_name))
 
     def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        # Everything sb3_dair adds to the hyper-parameters happens here, in rl_zoo3's public step: setup_experiment
+        # hands the result to rl_zoo3's own preprocessing and config writing unchanged.
         command_line, self.env_kwargs = self.env_kwargs, {}  # keep rl_zoo3 from replacing the config's env_kwargs
         hyperparams, saved_hyperparams = super().read_hyperparameters()
         self.env_kwargs = command_line
         if command_line:
             merged = {**(hyperparams.get("env_kwargs") or {}), **command_line}
             hyperparams["env_kwargs"] = saved_hyperparams["env_kwargs"] = merged
-        return hyperparams, saved_hyperparams
-
-    def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> tuple:
         # strings rl_zoo3 would eval() are parsed safely first (it evals only values that are still strings)
         hyperparams = parse_config_strings(hyperparams, EVALUATED_KEYS, f"{self.config or 'config'}: {self.env_name}")
-        processed = super()._preprocess_hyperparams(hyperparams)
-        # rl_zoo3 2.9 gives the evaluation env (EvalCallback, Optuna trials) the env_kwargs of the command line only,
-        # not those of the config: its env would have the default number of objects, another observation space.
-        if self._eval_env_kwargs_args is None:
-            self.eval_env_kwargs = self.env_kwargs
+        self._use_env_kwargs(hyperparams.get("env_kwargs", self.env_kwargs))
         # rl_zoo3 logs is_success in monitor.csv for its own robotics packages only
-        if not self.monitor_kwargs and self.env_name.gym_id in bimanual_gym.ENV_IDS:
-            self.monitor_kwargs = dict(info_keywords=("is_success",))
-        return processed
+        if not hyperparams.get("monitor_kwargs") and self.env_name.gym_id in bimanual_gym.ENV_IDS:
+            hyperparams["monitor_kwargs"] = dict(info_keywords=("is_success",))
+        return hyperparams, saved_hyperparams
 
-    def _save_config(self, saved_hyperparams: dict[str, Any]) -> None:
-        # args.yml is where record_video reads env_kwargs from (enjoy also reads config.yml): record the ones used.
+    def _use_env_kwargs(self, env_kwargs: dict[str, Any] | None) -> None:
+        # The env_kwargs rl_zoo3 will train with (the config's, merged with the command line's). rl_zoo3 2.9 gives the
+        # evaluation env (EvalCallback, Optuna trials) only those of the command line, so its env would have the
+        # default number of objects, another observation space; rl_zoo3 has no public record of whether
+        # --eval-env-kwargs was given (its private _eval_env_kwargs_args).
+        if self._eval_env_kwargs_args is None:
+            self.eval_env_kwargs = env_kwargs  # type: ignore[assignment]
+        # args.yml is where record_video reads env_kwargs from (enjoy also reads config.yml): record the ones used
         if getattr(self.args, "env_kwargs", None) is None:
-            self.args.env_kwargs = self.env_kwargs or None
-        super()._save_config(saved_hyperparams)
+            self.args.env_kwargs = env_kwargs or None
 
     def create_callbacks(self) -> None:
         super().create_callbacks()
@@ -130,7 +130,10 @@ class ZooExperimentManager(ExperimentManager):
             atomic_write(os.path.join(self.params_path, "vecnormalize.pkl"), statistics.save)
 
     def _load_pretrained_agent(self, hyperparams: dict[str, Any], env: VecEnv) -> BaseAlgorithm:
-        # rl_zoo3's own version unpickles the zip and the replay buffer; this one reads no pickle unless trusted
+        # rl_zoo3's own version unpickles the zip and the replay buffer; this one reads no pickle unless trusted.
+        # A private override: rl_zoo3 2.9.2's setup_experiment loads --trained-agent through this method and has no
+        # public hook for it (a model loaded after setup_experiment would come after one built from scratch, which
+        # draws from the seeded random generators).
         raw = read_raw_data(self.trained_agent)
         observation_space, _ = saved_spaces(raw, self.trained_agent)
         check_task(raw, env, self.trained_agent)
