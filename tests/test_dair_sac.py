@@ -129,20 +129,26 @@ def test_dair_sac_refuses_other_policies():
         SAC(DairPolicy, "Pendulum-v1")
 
 
-def test_presets_and_paper_defaults():
+def test_sac_defaults_are_the_papers():
     model = SAC(DairPolicy, FakeEntityGoalEnv(), policy_kwargs=TINY, buffer_size=100)
     assert (model.learning_rate, model.batch_size, model.gamma, model.dair_coef) == (1e-4, 512, 0.98, 0.05)
+    assert paper_preset()["policy_kwargs"]["embed_dim"] == 512
+
+
+def test_cpu_preset_merges_overrides_into_its_defaults():
     preset = cpu_preset(batch_size=32, policy_kwargs=dict(embed_dim=8))
     assert preset["policy_kwargs"] == dict(
         embed_dim=8, optimizer_kwargs=dict(fused=True), features_extractor_kwargs=dict(input_scale=10.0)
     )
-    assert paper_preset()["policy_kwargs"]["embed_dim"] == 512
+    model = SAC(DairPolicy, FakeEntityGoalEnv(max_steps=10), **{**preset, "learning_starts": 20})
+    model.learn(40)
+    assert model.batch_size == 32 and model.num_timesteps == 40
+
+
+def test_cpu_env_kwargs_merge_scene_overrides_and_set_the_episode_length():
     env_kwargs = cpu_env_kwargs(n_objects=2, scene_kwargs=dict(object_radius=0.15))
     assert env_kwargs["scene_kwargs"] == dict(object_radius=0.15, gripper_init_size=0.1, gripper_init_offset=0.12)
     assert gym.make(CPU_ENV_ID, **env_kwargs).unwrapped.max_episode_steps == 60
-    model = SAC(DairPolicy, FakeEntityGoalEnv(max_steps=10), **{**preset, "learning_starts": 20})
-    model.learn(40)
-    assert model.batch_size == 32
 
 
 @pytest.mark.skipif(not th.cuda.is_available(), reason="needs CUDA")
