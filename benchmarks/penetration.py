@@ -13,13 +13,13 @@ where it happened, and the 99.9th percentile over substeps.
 from __future__ import annotations
 
 import argparse
-import json
 from collections import Counter
 from pathlib import Path
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+from json_report import print_and_write
 
 import bimanual_gym
 from bimanual_gym.diagnostics import warning_counts
@@ -89,10 +89,7 @@ def main() -> None:
     parser.add_argument("--output", type=Path, help="also write the JSON here")
     args = parser.parse_args()
     results = {env_id: measure(env_id, args.steps, args.seed) for env_id in args.env_ids}
-    text = json.dumps({"steps": args.steps, "seed": args.seed, "tasks": results}, indent=2)
-    print(text)
-    if args.output is not None:
-        args.output.write_text(text + "\n")
+    print_and_write({"steps": args.steps, "seed": args.seed, "tasks": results}, args.output)
 
 
 if __name__ == "__main__":

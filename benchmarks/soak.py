@@ -16,7 +16,6 @@ it grows, so compare the growth with ``replay_buffer_allocated_mb``).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import resource
 import time
@@ -27,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
+from json_report import print_and_write
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -155,10 +155,7 @@ def main() -> None:
             soak(FETCH_TASK[0], FETCH_TASK[1], args.hours / 2, args.seed, args.check_every),
         ],
     }
-    text = json.dumps(results, indent=2)
-    print(text)
-    if args.output is not None:
-        args.output.write_text(text + "\n")
+    print_and_write(results, args.output)
 
 
 if __name__ == "__main__":

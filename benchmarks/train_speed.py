@@ -15,7 +15,6 @@ step (forward and backward of every network; elementwise ops not counted). GFLOP
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import time
 from typing import Any
@@ -23,6 +22,7 @@ from typing import Any
 import gymnasium as gym
 import stable_baselines3 as sb3
 import torch as th
+from json_report import print_and_write
 from stable_baselines3 import HerReplayBuffer
 from torch.utils.flop_counter import FlopCounterMode
 
@@ -158,11 +158,7 @@ def main() -> None:
         "cpu": platform.processor() or platform.machine(),
         "results": results,
     }
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.output:
-        with open(args.output, "w") as file:
-            file.write(text + "\n")
+    print_and_write(report, args.output)
 
 
 if __name__ == "__main__":
