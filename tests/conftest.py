@@ -1,3 +1,4 @@
+import contextlib
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -46,3 +47,18 @@ def tiny_models(tmp_path_factory):
     return paths
 
 
+@pytest.fixture
+def torch_threads():
+    """``with torch_threads(n):`` runs a block with ``n`` torch threads and restores the suite's count after: the one
+    place besides the line above where a test changes torch's thread count."""
+
+    @contextlib.contextmanager
+    def use(n: int):
+        previous = torch.get_num_threads()
+        torch.set_num_threads(n)
+        try:
+            yield
+        finally:
+            torch.set_num_threads(previous)
+
+    return use

@@ -7,8 +7,8 @@ import pytest
 import torch as th
 
 from sb3_dair import SAC, DairPolicy, EntityAttentionNet, dair_penalty
+from sb3_dair.common.testing import FakeEntityGoalEnv
 from sb3_dair.dair.policies import EntityExtractor
-from sb3_dair.dair.testing import FakeEntityGoalEnv
 
 
 def make_net(share_encoders=False, n_agents=2, n_copies=1, own_extra_dim=0, seed=0):

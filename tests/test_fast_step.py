@@ -7,7 +7,7 @@ from reference_dair import reference_losses, reference_network
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
 from sb3_dair import SAC, DairPolicy
-from sb3_dair.dair.testing import FakeEntityGoalEnv
+from sb3_dair.common.testing import FakeEntityGoalEnv
 
 TOLERANCE = dict(rtol=1e-5, atol=1e-5)
 

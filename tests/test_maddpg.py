@@ -11,70 +11,11 @@ from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
-from bimanual_gym.layout import EntityLayout
+from sb3_dair.common.testing import CooperativePointGoalEnv
 from sb3_dair.maddpg import MADDPG
 from sb3_dair.maddpg.policies import MultiAgentActor, MultiInputPolicy
 
 TINY = dict(net_arch=[16, 16])
-
-
-@pytest.fixture(autouse=True, scope="module")
-def one_torch_thread():
-    """Tiny networks gain nothing from intra-op threads, which stall badly on a shared, busy machine."""
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
-    yield
-    th.set_num_threads(threads)
-
-
-class TwoAgentPointGoalEnv(gym.Env):
-    """A tiny cooperative goal env with the bimanual_gym observation contract.
-
-    One 2-D point (the region) must reach a goal; agent 0's first action component moves it along x and agent 1's
-    second component along y, so both agents are needed (the other two components are distractors).
-    Reward is the sparse ``-(distance > 0.05)``, recomputable from the goals for HER.
-    """
-
-    metadata = {"render_modes": []}
-    step_size = 0.1
-    distance_threshold = 0.05
-
-    def __init__(self, max_steps: int = 10, goal_range: float = 0.3):
-        self.layout = EntityLayout(n_robots=2, n_regions=1, robot_dim=2, region_state_dim=2, goal_dim=2)
-        self.observation_space = self.layout.make_space()
-        self.action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
-        self.max_steps = max_steps
-        self.goal_range = goal_range
-
-    def _obs(self) -> dict[str, np.ndarray]:
-        return {
-            "robots": np.stack([self.position, self.position]).astype(np.float32),
-            "regions": self.velocity[None].astype(np.float32),
-            "achieved_goal": self.position.astype(np.float32),
-            "desired_goal": self.goal.astype(np.float32),
-        }
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self.position = np.zeros(2)
-        self.velocity = np.zeros(2)
-        self.goal = self.np_random.uniform(-self.goal_range, self.goal_range, 2)
-        self.steps = 0
-        return self._obs(), {}
-
-    def step(self, action: np.ndarray):
-        action = np.clip(action, -1.0, 1.0)
-        self.velocity = self.step_size * np.array([action[0], action[3]])
-        self.position = self.position + self.velocity
-        self.steps += 1
-        obs = self._obs()
-        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], {}))
-        success = reward == 0.0
-        return obs, reward, False, self.steps >= self.max_steps, {"is_success": success}
-
-    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info) -> np.ndarray:
-        distance = np.linalg.norm(achieved_goal - desired_goal, axis=-1)
-        return -(distance > self.distance_threshold).astype(np.float32)
 
 
 class BoxObsWrapper(gym.ObservationWrapper):
@@ -91,7 +32,7 @@ class BoxObsWrapper(gym.ObservationWrapper):
 def make_model(**kwargs) -> MADDPG:
     options = dict(policy_kwargs=TINY, learning_starts=20, batch_size=16, buffer_size=1000, seed=0, device="cpu")
     options.update(kwargs)
-    return MADDPG("MultiInputPolicy", TwoAgentPointGoalEnv(), **options)
+    return MADDPG("MultiInputPolicy", CooperativePointGoalEnv(), **options)
 
 
 def sample_batch(model: MADDPG, n: int = 8):
@@ -104,7 +45,7 @@ def test_shapes_and_action_slices():
     assert model.n_agents == 2
     actor = model.actor
     assert isinstance(actor, MultiAgentActor) and actor.agent_action_dim == 2
-    obs, _ = TwoAgentPointGoalEnv().reset(seed=0)
+    obs, _ = CooperativePointGoalEnv().reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (4,)
     batch = {k: th.as_tensor(np.stack([v] * 5)) for k, v in obs.items()}
@@ -173,11 +114,11 @@ def test_training_step_and_logging():
 def test_save_load_round_trip(tmp_path):
     model = make_model(policy_kwargs=dict(n_critics=2, **TINY))
     model.learn(60)
-    env = TwoAgentPointGoalEnv()
+    env = CooperativePointGoalEnv()
     observations = [env.reset(seed=seed)[0] for seed in range(4)]
     expected = [model.predict(obs, deterministic=True)[0] for obs in observations]
     model.save(tmp_path / "maddpg")
-    loaded = MADDPG.load(tmp_path / "maddpg", env=TwoAgentPointGoalEnv(), device="cpu")
+    loaded = MADDPG.load(tmp_path / "maddpg", env=CooperativePointGoalEnv(), device="cpu")
     assert loaded.n_agents == 2 and loaded.other_actions == "buffer" and loaded.critic.n_critics == 2
     for obs, action in zip(observations, expected, strict=True):
         np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], action)
@@ -192,7 +133,7 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_her_multi_env_smoke():
-    env = make_vec_env(TwoAgentPointGoalEnv, n_envs=2, seed=0)
+    env = make_vec_env(CooperativePointGoalEnv, n_envs=2, seed=0)
     model = MADDPG(
         "MultiInputPolicy",
         env,
@@ -211,10 +152,10 @@ def test_her_multi_env_smoke():
 
 def test_box_observations_need_n_agents():
     with pytest.raises(ValueError, match="n_agents"):
-        MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), policy_kwargs=TINY, device="cpu")
+        MADDPG("MlpPolicy", BoxObsWrapper(CooperativePointGoalEnv()), policy_kwargs=TINY, device="cpu")
     with pytest.raises(ValueError, match="not a multiple of the 3 agents"):
-        MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), n_agents=3, policy_kwargs=TINY, device="cpu")
-    model = MADDPG("MlpPolicy", BoxObsWrapper(TwoAgentPointGoalEnv()), n_agents=4, policy_kwargs=TINY, device="cpu")
+        MADDPG("MlpPolicy", BoxObsWrapper(CooperativePointGoalEnv()), n_agents=3, policy_kwargs=TINY, device="cpu")
+    model = MADDPG("MlpPolicy", BoxObsWrapper(CooperativePointGoalEnv()), n_agents=4, policy_kwargs=TINY, device="cpu")
     assert model.actor.agent_action_dim == 1
     model.learn(30)
 
@@ -223,7 +164,7 @@ def test_learns_tiny_point_task():
     """MADDPG + HER solves the two-agent point task (agent 0 moves x, agent 1 moves y)."""
     model = MADDPG(
         "MultiInputPolicy",
-        TwoAgentPointGoalEnv(),
+        CooperativePointGoalEnv(),
         replay_buffer_class=HerReplayBuffer,
         policy_kwargs=dict(net_arch=[64, 64]),
         learning_starts=200,
@@ -235,7 +176,7 @@ def test_learns_tiny_point_task():
         seed=1,
         device="cpu",
     )
-    eval_env = TwoAgentPointGoalEnv()
+    eval_env = CooperativePointGoalEnv()
     random_success = np.mean(
         [
             info["is_success"]

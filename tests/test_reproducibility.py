@@ -16,13 +16,9 @@ def short_run(seed: int) -> SAC:
     return model.learn(200)
 
 
-def test_two_runs_with_one_seed_give_identical_parameters():
-    threads = th.get_num_threads()
-    th.set_num_threads(1)
-    try:
+def test_two_runs_with_one_seed_give_identical_parameters(torch_threads):
+    with torch_threads(1):
         first, second, other = short_run(0), short_run(0), short_run(1)
-    finally:
-        th.set_num_threads(threads)
     assert first._n_updates == second._n_updates > 0
     params, again = first.policy.state_dict(), second.policy.state_dict()
     assert all(th.equal(params[name], again[name]) for name in params)
