@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import time
 
 import gymnasium as gym
 import gymnasium_robotics
 import mujoco
+from json_report import print_and_write
 
 import bimanual_gym
 from bimanual_gym.registration import OBJECT_COUNT_IDS
@@ -58,6 +58,7 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--n-objects", type=int, default=3)
+    parser.add_argument("--output", help="also write the JSON report to this file")
     args = parser.parse_args()
     gym.register_envs(gymnasium_robotics)
     results = {}
@@ -75,7 +76,7 @@ def main() -> None:
         "point_vs_fetch_rearrange": round(speed["BimanualPointRearrange-v0"] / speed["BimanualRearrange-v0"], 2),
         "point_vs_fetch_push_door": round(speed["BimanualPointPushDoor-v0"] / speed["BimanualPushDoor-v0"], 2),
     }
-    print(json.dumps({"n_objects": args.n_objects, "steps": args.steps, "envs": results, "ratios": ratios}, indent=2))
+    print_and_write({"n_objects": args.n_objects, "steps": args.steps, "envs": results, "ratios": ratios}, args.output)
 
 
 if __name__ == "__main__":

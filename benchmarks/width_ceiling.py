@@ -73,6 +73,7 @@ def _training_step(net: nn.Module, inputs: th.Tensor) -> Callable[[], None]:
 
 
 def matmul_flops(step: Callable[[], None]) -> int:
+    """Matmul FLOPs of one call of ``step`` (after one warm-up call)."""
     step()
     with FlopCounterMode(display=False) as counter:
         step()
@@ -80,12 +81,14 @@ def matmul_flops(step: Callable[[], None]) -> int:
 
 
 def measure(threads: int, args: argparse.Namespace) -> dict[str, Any]:
+    """ms, GFLOP and GFLOP/s per training step of each network with ``threads`` torch threads, and each network's
+    GFLOP/s over the ``[256]^3`` MLP's."""
     th.set_num_threads(threads)
-    rows = args.batch_size * args.entities
+    rows, width = args.batch_size * args.entities, args.width
     steps = {
         "mlp256": mlp_step(args.batch_size, args.n_inputs, 256),
-        "stacked64": stacked_step(args.stacks, rows, args.entity_inputs, args.width, layer_norm=False),
-        "stacked64_layernorm": stacked_step(args.stacks, rows, args.entity_inputs, args.width, layer_norm=True),
+        f"stacked{width}": stacked_step(args.stacks, rows, args.entity_inputs, width, layer_norm=False),
+        f"stacked{width}_layernorm": stacked_step(args.stacks, rows, args.entity_inputs, width, layer_norm=True),
     }
     flops = {name: matmul_flops(step) for name, step in steps.items()}
     times: dict[str, list[float]] = {name: [] for name in steps}
@@ -112,10 +115,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-threads", type=int, nargs="+", default=[1, 2], help="torch thread counts")
     parser.add_argument("--batch-size", type=int, default=256)
-    parser.add_argument("--n-inputs", type=int, default=44, help="MLP input width (2-disc point task: 44)")
+    parser.add_argument(
+        "--n-inputs", type=int, default=24, help="MLP input width (2-disc point task: 20 observation + 4 action)"
+    )
     parser.add_argument("--stacks", type=int, default=4, help="independent weight sets (agents x twin critics)")
     parser.add_argument("--entities", type=int, default=4, help="entities per observation (2 robots + 2 discs)")
-    parser.add_argument("--entity-inputs", type=int, default=16, help="features per entity token")
+    parser.add_argument(
+        "--entity-inputs", type=int, default=6, help="features per entity token (a disc: state, position, goal)"
+    )
     parser.add_argument("--width", type=int, default=64, help="encoder width (CPU preset: 64)")
     parser.add_argument("--steps", type=int, default=50, help="timed steps per round")
     parser.add_argument("--repeats", type=int, default=5, help="interleaved rounds; the best is reported")
@@ -124,6 +131,8 @@ def main() -> None:
     for name in ("batch_size", "n_inputs", "stacks", "entities", "entity_inputs", "width", "steps", "repeats"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if min(args.num_threads) < 1:
+        parser.error(f"--num-threads must be >= 1, got {args.num_threads}")
     report = {
         "settings": {k: v for k, v in vars(args).items() if k != "output"},
         "torch": th.__version__,

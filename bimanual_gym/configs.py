@@ -1,21 +1,21 @@
 """CPU-sized configurations of the registered tasks, for the reproduction study (``studies/cpu_repro.yaml``).
 
 Each function returns keyword arguments for ``gym.make(env_id, **kwargs)`` of the registered env named in its
-docstring: configurations, not new physics. The geometry was fixed from the tasks' mechanics before any training run,
-checked with the scripted two-robot controllers (:mod:`bimanual_gym.scripted`) over 40 seeded episodes
-(seeds 1000-1039, 2026-12-13):
+docstring: configurations, not new physics. The geometry was fixed from the tasks' mechanics before any training run
+and checked with the scripted two-robot controllers (:mod:`bimanual_gym.scripted`) over 40 seeded episodes (seeds
+1000-1039). On the current envs (measured 2026-12-14):
 
-* ``point_rearrange_kwargs(2)``: the scripted pair solves 40/40 episodes; first success at step 23 on average,
-  52 at most, within the 60-step episode (longer episodes add nothing: same 40/40 at 200 steps). The same
-  geometry with 1 / 3 / 4 discs (the transfer evaluations): 40/40, 21/40 and 10/40 within 30, 90 and 120 steps (24/40
-  and 18/40 with 100 steps per disc), so the crowded 12 cm circle, not the episode length, makes 3-4 discs hard.
-* ``point_push_door_kwargs()``: the door opened in every episode; the scripted pair pushes the disc through in 20/40
-  (first success at step 59 on average, 95 at most) within the task's default 100 steps, and the same 20/40 with
-  300 steps: the episode length is not what limits it. A lone robot never succeeds (``tests/test_cooperation.py``).
+* ``point_rearrange_kwargs(2)``: the scripted pair solves 39/40 episodes; first success at step 26 on average, 52 at
+  most, within the 60-step episode. The same geometry with 1 / 3 / 4 discs (the transfer evaluations): 40/40, 15/40
+  and 9/40 within 30, 90 and 120 steps.
+* ``point_push_door_kwargs()``: the door opened in every episode; the scripted pair pushes the disc through in 22/40
+  (first success at step 60 on average, 95 at most) within the task's default 100 steps. A lone robot never succeeds
+  (``tests/test_cooperation.py``).
 
-Measured again on 2026-12-14, with the same geometry and seeds, after the reliability fixes to the envs (disc starts
-kept clear of the points, contact settings): 2 discs 39/40 (first success at step 26 on average, 52 at most); 1 / 3 /
-4 discs 40/40, 15/40, 9/40; Push with Door 22/40 (step 60 on average, 95 at most).
+History: when the geometry was fixed (2026-12-13, before the reliability fixes that keep disc starts clear of the
+points and changed contact settings) the same check gave 40/40 (step 23 on average), 40/40, 21/40, 10/40 and door
+20/40; then, longer episodes added nothing (40/40 at 200 steps for 2 discs, 24/40 and 18/40 with 100 steps per disc
+for 3 and 4, door 20/40 with 300 steps), so the crowded 12 cm circle, not the episode length, makes 3-4 discs hard.
 
 Reproduce the check with :func:`scripted_check`, e.g. ``scripted_check(*config_kwargs("point_rearrange", 3))``.
 """

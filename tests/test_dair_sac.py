@@ -12,7 +12,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from sb3_dair import CPU_ENV_ID, SAC, DairPolicy, cpu_env_kwargs, cpu_preset, paper_preset, transfer
-from sb3_dair.dair.testing import FakeEntityGoalEnv
+from sb3_dair.common.testing import FakeEntityGoalEnv
 
 TINY = dict(embed_dim=8, head_dim=8)
 HER = dict(
@@ -142,7 +142,8 @@ def test_cpu_preset_merges_overrides_into_its_defaults():
     )
     model = SAC(DairPolicy, FakeEntityGoalEnv(max_steps=10), **{**preset, "learning_starts": 20})
     model.learn(40)
-    assert model.batch_size == 32 and model.num_timesteps == 40
+    assert model.batch_size == 32 and model.actor.optimizer.defaults["fused"] is True
+    assert model.actor.features_extractor.input_scale == model.critic.features_extractor.input_scale == 10.0
 
 
 def test_cpu_env_kwargs_merge_scene_overrides_and_set_the_episode_length():
@@ -159,7 +160,7 @@ def test_cuda_smoke():
 
 
 def test_load_without_env_keeps_per_agent_temperatures(tmp_path):
-    from sb3_dair.dair.testing import FakeEntityGoalEnv
+    from sb3_dair.common.testing import FakeEntityGoalEnv
 
     model = SAC(DairPolicy, FakeEntityGoalEnv(), policy_kwargs=dict(embed_dim=8), buffer_size=100)
     model.save(tmp_path / "model")

@@ -189,17 +189,16 @@ class TableScene(ABC):
     def _goal_marker_size(self) -> tuple[int, list[float]]:
         """Geom type and size of a goal marker."""
 
-    def add_region(self, region: Region, goal_marker: bool = True) -> Region:
-        """Add a region (and a transparent goal marker of its colour) to the scene before compilation."""
+    def add_region(self, region: Region) -> Region:
+        """Add a region and a transparent goal marker of its colour to the scene before compilation."""
         region.attach(self.spec)
         self._regions.append(region)
-        if goal_marker:
-            kind, size = self._goal_marker_size()
-            # A mocap body per marker: MuJoCo does not recompute world-body sites after model.site_pos changes.
-            name = f"goal/{region.name}"
-            marker = self.spec.worldbody.add_body(name=name, mocap=True)
-            marker.add_site(name=name, type=kind, size=size, rgba=[*region.rgba[:3], GOAL_ALPHA])
-            self._goal_markers.append(name)
+        kind, size = self._goal_marker_size()
+        # A mocap body per marker: MuJoCo does not recompute world-body sites after model.site_pos changes.
+        name = f"goal/{region.name}"
+        marker = self.spec.worldbody.add_body(name=name, mocap=True)
+        marker.add_site(name=name, type=kind, size=size, rgba=[*region.rgba[:3], GOAL_ALPHA])
+        self._goal_markers.append(name)
         return region
 
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:

@@ -52,7 +52,8 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     check_study(study)  # a setting no model accepts fails here, before any run starts
     runs = study.runs()
     tasks, seeds = list(study.tasks), list(study.seeds)
-    # Seed by seed, every method of a seed before the next seed: a grid stopped halfway has comparable methods
+    # Task by task and, within a task, seed by seed (every method of a seed before the next seed), so that a grid
+    # stopped halfway has comparable methods; Ray starts tasks in about the order they are submitted.
     pending = sorted(
         (run for run in runs if not is_finished(run, output)),
         key=lambda run: (tasks.index(run.task.name), seeds.index(run.seed)),
