@@ -242,12 +242,10 @@ def test_zoo_trained_agent_is_loaded_without_pickles(dair_zip, tmp_path, monkeyp
         argparse.Namespace(), "dair", ENV, str(tmp_path / "logs"), trained_agent=str(tmp_path / "agent" / "evil.zip"),
         config=str(ROOT / "zoo_configs" / "dair_cpu.yml"), device="cpu",
     )  # fmt: skip
-    env = make_vec_env(ENV, n_envs=1, env_kwargs=dict(n_objects=1, max_episode_steps=8))
-    hyperparams = {"policy": "DairPolicy", "learning_starts": 20, "batch_size": 8, "buffer_size": 100}
-    model = manager._load_pretrained_agent(dict(hyperparams), env)
+    model, _ = manager.setup_experiment()  # rl_zoo3's public entry loads --trained-agent through the launcher's loader
     assert model.num_timesteps == 30 and not (tmp_path / "owned.txt").exists()
     # a replay buffer beside it that names anything but buffers and arrays is refused before it is built
     (tmp_path / "agent" / "replay_buffer.pkl").write_bytes(pickle.dumps(Owned()))
     with pytest.raises(ValueError, match="refused"):
-        manager._load_pretrained_agent(dict(hyperparams), env)
+        manager.setup_experiment()
     assert not (tmp_path / "owned.txt").exists()

@@ -27,8 +27,7 @@ def write_config(path, **entry):
 
 def manager(cls, tmp_path, config, **kwargs) -> ExperimentManager:
     experiment = cls(argparse.Namespace(), "tqc", ENV, str(tmp_path / "logs"), config=config, **kwargs)
-    hyperparams, _ = experiment.read_hyperparameters()
-    experiment._preprocess_hyperparams(hyperparams)
+    experiment.setup_experiment()  # rl_zoo3's public entry: hyper-parameters, envs (eval env kwargs) and the model
     return experiment
 
 
