@@ -50,8 +50,9 @@ class SceneCapabilities:
 
     Tasks and controllers branch on these (a door's knob is a post on top for Fetch arms, a tab across the wall for
     mass points) instead of on ``goal_dim`` or on attributes that only one scene has. Obstacles are not a scene
-    capability: every scene hosts fixed geoms that a task adds (``Task.build_fixed``, e.g. Push with Door's wall), and
-    whether the robots meet them in their own plane, rather than reaching over them, is what ``planar`` says.
+    capability: every scene hosts the fixed geoms a task adds in its ``build`` (e.g. Push with Door's wall through
+    ``SliderTask.build_fixed``), and whether the robots meet them in their own plane, rather than reaching over them,
+    is what ``planar`` says.
 
     :param planar: robots and objects move in the table plane (mass points): positions, goals and region states are
         2-D and the robots move among the objects; otherwise 3-D (Fetch arms above the table)
