@@ -20,6 +20,10 @@ from sb3_dair.study.schema import Study
 # Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
 # "repeated Nx across cluster".
 os.environ.setdefault("RAY_DEDUP_LOGS", "0")
+# A local Ray starts its workers at niceness 15: beside any other job they starve (a run measured here went 22 min
+# for 10k steps instead of 2.5), and the train minutes a study reports are wall time. Same priority as the driver,
+# unless the user asks otherwise (RAY_worker_niceness=15); a cluster's raylets read their own environment.
+os.environ.setdefault("RAY_worker_niceness", "0")
 
 
 def init_ray(study: Study, address: str | None = None) -> bool:
