@@ -149,7 +149,6 @@ def main() -> None:
     results = {
         "hours": args.hours,
         "threads": args.threads,
-        "torch": th.__version__,
         "tasks": [
             soak(CPU_ENV_ID, cpu_env_kwargs(), args.hours, args.seed, args.check_every),
             soak(FETCH_TASK[0], FETCH_TASK[1], args.hours / 2, args.seed, args.check_every),

@@ -15,7 +15,6 @@ step (forward and backward of every network; elementwise ops not counted). GFLOP
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 from typing import Any
 
@@ -154,8 +153,6 @@ def main() -> None:
         "compile_attention": args.compile_attention,
         "mlp_arch": [args.mlp_width] * 3,
         "device": args.device,
-        "torch": th.__version__,
-        "cpu": platform.processor() or platform.machine(),
         "results": results,
     }
     print_and_write(report, args.output)

@@ -21,7 +21,6 @@ layers. FLOPs are the matmul FLOPs counted by ``torch.utils.flop_counter`` (as i
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 from collections.abc import Callable
 from typing import Any
@@ -135,8 +134,6 @@ def main() -> None:
         parser.error(f"--num-threads must be >= 1, got {args.num_threads}")
     report = {
         "settings": {k: v for k, v in vars(args).items() if k != "output"},
-        "torch": th.__version__,
-        "machine": platform.processor() or platform.machine(),
         "results": {f"threads={threads}": measure(threads, args) for threads in args.num_threads},
     }
     print_and_write(report, args.output)

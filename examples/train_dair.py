@@ -28,6 +28,7 @@ from stable_baselines3.common.logger import configure
 import bimanual_gym  # noqa: F401  (registers the envs)
 from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, cpu_preset
 from sb3_dair.callbacks import AtomicCheckpointCallback, BimanualMetricsCallback
+from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual
 from sb3_dair.tools.files import atomic_write_text, save_model
 
@@ -78,7 +79,7 @@ def main() -> None:
     summary = evaluate_bimanual(model, gym.make(args.env_id, **env_kwargs), args.eval_episodes, seed=10_000)
     finite = {key: None if isinstance(value, float) and math.isnan(value) else value for key, value in summary.items()}
     report = {"env": args.env_id, **env_kwargs, "timesteps": args.total_timesteps, "minutes": round(minutes, 1),
-              **finite}  # fmt: skip
+              **finite, "torch_threads": th.get_num_threads(), "system": system_info()}  # fmt: skip
     atomic_write_text(output / "metrics.json", json.dumps(report, indent=2))
     print(f"trained {args.total_timesteps} steps in {minutes:.1f} min; model: {output / 'model.zip'}")
     print(json.dumps(report, indent=2))

@@ -6,7 +6,9 @@ import csv
 import json
 from pathlib import Path
 
+import mujoco
 import pytest
+import torch as th
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -132,6 +134,10 @@ def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
             assert set(metrics) == {2} and result["transfer"] == {"1": None, "3": None}
         for key in ("success_rate", "domination_rate", "conflict_rate", "contact_rate", "finish_steps"):
             assert key in result["final"]
+        # what else the numbers depend on: the versions and the CPU's instruction set
+        system = json.loads((folder / "result.json").read_text())["system"]
+        assert system["PyTorch"] == th.__version__ and system["mujoco"] == mujoco.__version__
+        assert system["cpu_capability"] == th.backends.cpu.get_cpu_capability() and system["cpu"]
     report = write_report(study, tmp_path)
     tables = report["tables"].read_text()
     assert "| dair | 2/2 |" in tables and "| sac_mlp | 2/2 |" in tables and "(n=2)" in tables

@@ -33,6 +33,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from bimanual_gym.metrics import CRITERIA
+from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
     atomic_save_model,
@@ -329,6 +330,7 @@ def _finish(
         "transfer": transfer,
         "curve": state["curve"],
         "resumes": state["resumes"],
+        "system": system_info(),  # of the machine that finished the run (resumes may have run elsewhere)
     }
     _write_csv(folder / "curve.csv", state["curve"], CURVE_COLUMNS)
     metric_columns = ("kind", "n_objects", "episodes", *CRITERIA, *(f"{c}_std" for c in CRITERIA), "untouched_episodes")
