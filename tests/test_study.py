@@ -55,6 +55,16 @@ def test_committed_study_files_are_valid():
     # every method gets the same training settings
     assert all(not method.training for method in full.methods.values())
     load_study(STUDIES / "smoke.yaml")
+    load_study(STUDIES / "search_rearrange.yaml")
+    sweep = load_study(STUDIES / "sweep_dair_coef.yaml")  # only dair_coef varies, over the 0.01-0.2 and 0
+    assert {m.settings["dair_coef"] for m in sweep.methods.values()} == {0.0, 0.01, 0.05, 0.1, 0.2}
+    assert all(
+        m.algo == "dair"
+        and m.settings == {**sweep.methods["coef_0"].settings, "dair_coef": m.settings["dair_coef"]}
+        and not m.training
+        for m in sweep.methods.values()
+    )
+    assert sweep.training == full.training and sweep.evaluation == full.evaluation
 
 
 @pytest.mark.parametrize(
