@@ -1,13 +1,16 @@
 """Worst contact penetration of every bimanual_gym task over random-action rollouts.
 
-    python benchmarks/penetration.py [--steps 2000] [--seed 0] [--env-ids ID ...] [--output penetration.json]
+    python benchmarks/penetration.py [--steps 2000] [--seed 0] [--env-ids ID ...] [--weld-timeconst S]
+                                     [--output penetration.json]
 
 Every physics substep is inspected (through MuJoCo's control callback, which runs after collision detection), so a
 penetration that lasts a single substep is seen. Penetration is ``max(0, -dist)`` of MuJoCo's active contacts, i.e.
 how far two geoms overlap; contacts within their margin but apart count as 0. Episodes are reset when truncated.
 
 Prints (and optionally writes) one JSON object: per task the worst penetration in mm, the geom pair and the step
-where it happened, and the 99.9th percentile over substeps.
+where it happened, and the 99.9th percentile over substeps. ``--weld-timeconst`` replaces the time constant of the
+Fetch mocap welds (Fetch's 0.02 s) after the env is built, to measure a softer weld (docs/reliability.md); the envs
+themselves are unchanged.
 """
 
 from __future__ import annotations
@@ -50,8 +53,16 @@ class PenetrationProbe:
             self.worst = (depth, names, self.step)
 
 
-def measure(env_id: str, steps: int, seed: int) -> dict:
+def set_weld_timeconst(model: mujoco.MjModel, timeconst: float) -> None:
+    """Give every weld of ``model`` (the Fetch grippers' mocap welds) the ``solref`` time constant ``timeconst``."""
+    welds = model.eq_type == mujoco.mjtEq.mjEQ_WELD
+    model.eq_solref[welds, 0] = timeconst
+
+
+def measure(env_id: str, steps: int, seed: int, weld_timeconst: float | None = None) -> dict:
     env = gym.make(env_id).unwrapped
+    if weld_timeconst is not None:
+        set_weld_timeconst(env.model, weld_timeconst)
     probe = PenetrationProbe(env.model)
     env.reset(seed=seed)
     env.action_space.seed(seed)
@@ -86,10 +97,14 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="random env steps per task")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--env-ids", nargs="+", default=bimanual_gym.ENV_IDS, choices=bimanual_gym.ENV_IDS)
+    parser.add_argument("--weld-timeconst", type=float, help="seconds; default: the envs' own welds (0.02)")
     parser.add_argument("--output", type=Path, help="also write the JSON here")
     args = parser.parse_args()
-    results = {env_id: measure(env_id, args.steps, args.seed) for env_id in args.env_ids}
-    print_and_write({"steps": args.steps, "seed": args.seed, "tasks": results}, args.output)
+    if args.weld_timeconst is not None and not args.weld_timeconst > 0:
+        parser.error(f"--weld-timeconst must be > 0 seconds, got {args.weld_timeconst}")
+    results = {env_id: measure(env_id, args.steps, args.seed, args.weld_timeconst) for env_id in args.env_ids}
+    report = {"steps": args.steps, "seed": args.seed, "weld_timeconst": args.weld_timeconst, "tasks": results}
+    print_and_write(report, args.output)
 
 
 if __name__ == "__main__":

@@ -79,7 +79,7 @@ def main() -> None:
     summary = evaluate_bimanual(model, gym.make(args.env_id, **env_kwargs), args.eval_episodes, seed=10_000)
     finite = {key: None if isinstance(value, float) and math.isnan(value) else value for key, value in summary.items()}
     report = {"env": args.env_id, **env_kwargs, "timesteps": args.total_timesteps, "minutes": round(minutes, 1),
-              **finite, "torch_threads": th.get_num_threads(), "system": system_info()}  # fmt: skip
+              **finite, "arguments": dataclasses.asdict(args), "system": system_info()}  # fmt: skip
     atomic_write_text(output / "metrics.json", json.dumps(report, indent=2))
     print(f"trained {args.total_timesteps} steps in {minutes:.1f} min; model: {output / 'model.zip'}")
     print(json.dumps(report, indent=2))

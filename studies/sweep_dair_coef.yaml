@@ -1,9 +1,11 @@
-# Why does or doesn't the DAIR term help? The paper's coefficient (0.05) against 0 (Attention) and 0.01-0.2, one seed,
-# on the one-disc CPU task that DAIR learns within the main job's budget (0.88-0.96 success after 120k steps, README),
-# so that domination and conflict are measured on policies that solve the task. Issue 12 asks for this sweep on one
-# task where DAIR does not beat Attention; the settings are cpu_repro's, only dair_coef varies.
+# Why does or doesn't the DAIR term help? Issue 12 asks for a dair_coef sweep (0.01-0.2) on one task where DAIR does
+# not beat Attention. On the 2-disc task (a) both stay near 0 success within the budget (preset search step 1), where
+# domination and conflict are read off policies that do not solve the task; this sweep runs the one-disc CPU task
+# instead, which DAIR learns within the main job's budget (0.88-0.96 success after 120k steps, README), so that the
+# term's effect on domination and conflict is measured on working policies. coef_0 is Attention on it. Everything else
+# is cpu_repro's (tests/test_study.py checks it); one seed.
 #
-#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml      # 5 runs, ~35 minutes each, two side by side
+#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml   # 5 runs, two side by side; ~35-45 min each on 2 cores
 #
 name: sweep_dair_coef
 output_dir: results/sweep_dair_coef

@@ -12,6 +12,7 @@ import torch as th
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
 from sb3_dair.study.checkpoint import read_checkpoint
 from sb3_dair.study.run import execute_run_safely
@@ -64,7 +65,9 @@ def test_committed_study_files_are_valid():
         and not m.training
         for m in sweep.methods.values()
     )
-    assert sweep.training == full.training and sweep.evaluation == full.evaluation
+    shared = ("training", "evaluation", "resources", "input_scale", "checkpoint_every")
+    assert all(getattr(sweep, name) == getattr(full, name) for name in shared)
+    assert sweep.tasks["rearrange_1disc"].env() == (CPU_ENV_ID, cpu_env_kwargs())  # the main job's task
 
 
 @pytest.mark.parametrize(
