@@ -276,3 +276,12 @@ def test_a_run_is_never_resumed_or_skipped_under_changed_settings(tmp_path):
     tasks["rearrange"]["transfer_n_objects"] = [4]
     with pytest.raises(ValueError, match=r"changed: task"):
         execute_run(tiny(methods=mlp, seeds=[0], tasks=tasks).runs()[0], tmp_path, verbose=0)
+
+
+def test_table_cells_give_a_spread_only_where_there_is_one():
+    from sb3_dair.study.report import cell
+
+    assert cell([None, float("nan")]) == "- (n=0)"
+    assert cell([0.08, None]) == "0.08 (n=1)"  # one run: no std, no interval (not "± 0.00")
+    two = cell([0.2, 0.4])
+    assert two.startswith("0.30 ± 0.10 [") and two.endswith("(n=2)")

@@ -72,10 +72,13 @@ def bootstrap_ci(values: list[float], seed: int = 0) -> tuple[float, float] | No
 
 
 def cell(values: list[float | None], digits: int = 2) -> str:
-    """``mean +- std [CI low, high] (n=k)`` of the defined values; ``-`` when none is defined."""
+    """``mean +- std [CI low, high] (n=k)`` of the defined values; the value alone for one run (a spread of one run
+    is not a zero spread); ``-`` when none is defined."""
     defined = [float(v) for v in values if v is not None and math.isfinite(v)]
     if not defined:
         return "- (n=0)"
+    if len(defined) == 1:
+        return f"{defined[0]:.{digits}f} (n=1)"
     text = f"{np.mean(defined):.{digits}f} ± {np.std(defined):.{digits}f}"
     interval = bootstrap_ci(defined)
     if interval is not None:
@@ -86,7 +89,7 @@ def cell(values: list[float | None], digits: int = 2) -> str:
 def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
     lines = [f"# Study `{study.name}`", "",
              "Mean ± std over runs, [95 % bootstrap CI of the mean], (n = runs defining the criterion: domination "
-             "needs a touched object, finish steps a success). Evaluation: "
+             "needs a touched object, finish steps a success; one run: its value alone). Evaluation: "
              f"{study.evaluation['episodes']} {'deterministic' if study.evaluation['deterministic'] else 'stochastic'}"
              f" episodes per run, env seeds {study.evaluation['seed']}+k.", ""]  # fmt: skip
     for task in study.tasks.values():
