@@ -15,7 +15,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
 from sb3_dair.study.checkpoint import read_checkpoint
-from sb3_dair.study.run import execute_run_safely
+from sb3_dair.study.grid import pending_runs
+from sb3_dair.study.run import _comparable, execute_run_safely
 
 STUDIES = Path(__file__).resolve().parent.parent / "studies"
 
@@ -285,3 +286,19 @@ def test_table_cells_give_a_spread_only_where_there_is_one():
     assert cell([0.08, None]) == "0.08 (n=1)"  # one run: no std, no interval (not "± 0.00")
     two = cell([0.2, 0.4])
     assert two.startswith("0.30 ± 0.10 [") and two.endswith("(n=2)")
+
+
+def test_pending_runs_go_seed_by_seed_and_skip_finished_ones(tmp_path):
+    tasks = {**TINY["tasks"], "door": {"config": "point_push_door", "budget": 300}}
+    study = tiny(tasks=tasks)
+    first = study.runs()[0]
+    directory = first.directory(tmp_path)
+    directory.mkdir(parents=True)
+    finished = {"status": "finished", "run_settings": _comparable(first.settings())}
+    (directory / "result.json").write_text(json.dumps(finished))
+    order = [(run.seed, run.task.name, run.method.name) for run in pending_runs(study, tmp_path)]
+    # a grid stopped halfway has every method of every task for the seeds it reached
+    assert order == [
+        (0, "rearrange", "sac_mlp"), (0, "door", "dair"), (0, "door", "sac_mlp"),
+        (1, "rearrange", "dair"), (1, "rearrange", "sac_mlp"), (1, "door", "dair"), (1, "door", "sac_mlp"),
+    ]  # fmt: skip

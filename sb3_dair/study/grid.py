@@ -15,7 +15,7 @@ from typing import Any
 
 from sb3_dair.study.methods import check_study
 from sb3_dair.study.run import RESULT_FILE, execute_run_safely, is_finished
-from sb3_dair.study.schema import Study
+from sb3_dair.study.schema import RunSpec, Study
 
 # Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
 # "repeated Nx across cluster".
@@ -41,6 +41,17 @@ def init_ray(study: Study, address: str | None = None) -> bool:
     return True
 
 
+def pending_runs(study: Study, output_dir: str | Path) -> list[RunSpec]:
+    """The unfinished runs of ``study`` in the order they are submitted: seed by seed and, within a seed, task by task
+    (every method of a task before the next task), so that a grid stopped halfway has comparable methods on every
+    task. Ray starts tasks in about the order they are submitted."""
+    tasks, seeds = list(study.tasks), list(study.seeds)
+    return sorted(
+        (run for run in study.runs() if not is_finished(run, Path(output_dir))),
+        key=lambda run: (seeds.index(run.seed), tasks.index(run.task.name)),
+    )
+
+
 def run_study(study: Study, output_dir: str | Path | None = None, address: str | None = None) -> list[dict[str, Any]]:
     """Run every unfinished run of ``study`` on Ray and return all runs' results (finished or failed), grid order.
 
@@ -55,13 +66,7 @@ def run_study(study: Study, output_dir: str | Path | None = None, address: str |
     output = Path(output_dir or study.output_dir)
     check_study(study)  # a setting no model accepts fails here, before any run starts
     runs = study.runs()
-    tasks, seeds = list(study.tasks), list(study.seeds)
-    # Task by task and, within a task, seed by seed (every method of a seed before the next seed), so that a grid
-    # stopped halfway has comparable methods; Ray starts tasks in about the order they are submitted.
-    pending = sorted(
-        (run for run in runs if not is_finished(run, output)),
-        key=lambda run: (tasks.index(run.task.name), seeds.index(run.seed)),
-    )
+    pending = pending_runs(study, output)
     print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "
           f"-> {output}", flush=True)  # fmt: skip
     results: dict[str, dict[str, Any]] = {}

@@ -259,7 +259,9 @@ def execute_run(
             buffer_size = model.replay_buffer.size() if isinstance(model, OffPolicyAlgorithm) else 0  # type: ignore[union-attr]
             state["resumes"].append({"num_timesteps": int(model.num_timesteps), "replay_buffer_size": int(buffer_size)})
             if verbose:
-                print(f"[{run.key}] resumed at {model.num_timesteps} steps, {buffer_size} buffered", flush=True)
+                n_envs = training["n_envs"]
+                print(f"[{run.key}] resumed at {model.num_timesteps} steps, {buffer_size * n_envs} transitions "
+                      f"buffered ({buffer_size} per env)", flush=True)  # fmt: skip
         elif index == 0:
             model = build_model(method, training, study.input_scale, env, run.seed, device=device)
         else:
