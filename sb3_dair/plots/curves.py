@@ -200,7 +200,7 @@ def plot_learning_curves(
             if len(steps) == 0:
                 continue
             plotted = True
-            line = ax.plot(steps, mean, color=f"C{color}", label=f"{method} ({len(seeds)} seeds)")[0]
+            line = ax.plot(steps, mean, color=f"C{color}", label=f"{method} ({_count(len(seeds), 'seed')})")[0]
             ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.25, linewidth=0)
         ax.set_xlabel("environment steps")
         ax.set_ylabel(LABELS.get(metric, metric))
@@ -213,3 +213,7 @@ def plot_learning_curves(
     if path is not None:
         figure.savefig(path, dpi=100)
     return figure
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
