@@ -3,8 +3,8 @@
 - ``evaluate MODEL [MODEL ...] --env ID``: deterministic episodes scored with the paper's criteria (success,
   domination, conflict, contact, finish steps), a table on stdout (mean +- std over episodes per model, and over models
   when several are given, e.g. seeds), ``--output`` JSON or CSV.
-- ``heatmap MODEL --env ID --output PNG [--step K]``: a DAIR model's attention at step ``K`` (paper Figure 6), or
-  over the whole episode without ``--step``.
+- ``heatmap MODEL --env ID --output PNG [--step K] [--title T]``: a DAIR model's attention at step ``K`` (paper
+  Figure 6), or over the whole episode without ``--step``.
 - ``video MODEL --env ID --output MP4|GIF [--attention]``: an offscreen-rendered rollout, optionally with attention
   bars.
 - ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv``, TensorBoard or monitor logs.
@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict
@@ -163,13 +164,25 @@ def _attention_episode(args: argparse.Namespace, **env_extra: Any):
     return episode
 
 
+def default_heatmap_title(model: str | os.PathLike, env_id: str, seed: int) -> str:
+    """A title naming the run: saved models are usually all called ``model.zip``, so the stem alone says nothing.
+
+    :param model: path of the model zip
+    :param env_id: env the episode ran on
+    :param seed: env seed of the episode
+    :return: e.g. ``"push_door/dair/seed0/model, BimanualPointPushDoor-v0, env seed 100000"``
+    """
+    parts = Path(model).with_suffix("").parts[-4:]
+    return f"{'/'.join(parts)}, {env_id}, env seed {seed}"
+
+
 def cmd_heatmap(args: argparse.Namespace) -> int:
     from sb3_dair.plots import plot_attention_episode, plot_attention_step
 
     episode = _attention_episode(args)
     attention = episode.attention
     assert attention is not None
-    name = f"{Path(args.model).stem} on {args.env}"
+    name = args.title if args.title is not None else default_heatmap_title(args.model, args.env, args.seed)
     if args.step is None:
         plot_attention_episode(attention, args.output, title=name)
     else:
@@ -237,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_args(heatmap)
     heatmap.add_argument("--step", type=non_negative_int, help="step to show (0-based); default: the whole episode")
     heatmap.add_argument("--output", type=Path, required=True, help="PNG file")
+    heatmap.add_argument("--title", help="figure title; default: the model's path, the env and the seed")
     heatmap.set_defaults(func=cmd_heatmap)
 
     video = commands.add_parser("video", help="video of one deterministic rollout")

@@ -13,7 +13,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
 from sb3_dair.callbacks import BimanualMetricsCallback
-from sb3_dair.cli import main
+from sb3_dair.cli import default_heatmap_title, main
 from sb3_dair.plots import draw_attention_bars, load_run, parse_run_specs, plot_attention_step
 from sb3_dair.plots.curves import mean_curve
 
@@ -26,12 +26,18 @@ def is_mp4(data: bytes) -> bool:
     return data[4:8] == b"ftyp"
 
 
-@pytest.mark.parametrize("step", [None, 2])
-def test_heatmap_command(tiny_models, tmp_path, step):
+@pytest.mark.parametrize(("step", "title"), [(None, None), (2, "DAIR, seed 0")])
+def test_heatmap_command(tiny_models, tmp_path, step, title):
     output = tmp_path / "attention.png"
-    extra = [] if step is None else ["--step", str(step)]
+    extra = ([] if step is None else ["--step", str(step)]) + ([] if title is None else ["--title", title])
     assert main(["heatmap", str(tiny_models["dair"]), *ENV_ARGS, "--output", str(output), *extra]) == 0
     assert output.read_bytes().startswith(PNG)
+
+
+def test_heatmap_default_title_names_the_run():
+    title = default_heatmap_title("results/cpu_repro/runs/push_door/dair/seed0/model.zip", ENV, 100000)
+    assert title == f"push_door/dair/seed0/model, {ENV}, env seed 100000"
+    assert default_heatmap_title("model.zip", ENV, 3) == f"model, {ENV}, env seed 3"
 
 
 def test_heatmap_errors(tiny_models, tmp_path, capsys):
