@@ -83,8 +83,10 @@ SCENE_RANGES = {  # scene_kwargs, every task (default 1 x 0.7 m table)
 }
 TASK_RANGES = {  # per-task constructor arguments
     **{env_id: {"n_objects": not_counts(1, 14), "steps_per_object": not_counts()} for env_id in OBJECT_COUNT_IDS},
-    **{env_id: {"stiffness": outside(0.0, None, low_open=True), "damping": outside(0.0, None, low_open=True)}
-       for env_id in SLIDER_IDS},
+    **{
+        env_id: {"stiffness": outside(0.0, None, low_open=True), "damping": outside(0.0, None, low_open=True)}
+        for env_id in SLIDER_IDS
+    },
     "BimanualAdjustBar-v0": {"mass": outside(0.0, None, low_open=True), "length": outside(0.12, 1.0, low_open=True)},
 }
 TASK_RANGES["BimanualPointRearrange-v0"]["n_objects"] = not_counts(1, 18)  # 7 cm discs pack denser than 5 cm blocks

@@ -201,6 +201,7 @@ class EntityAttentionNet(nn.Module):
         attn = th.gather(attn, -1, index.view(1, n_agents, 1, -1).expand(k, -1, batch, -1))
         return out, attn.transpose(1, 2)
 
+
 def attend(
     own: th.Tensor, query_back: th.Tensor, others: th.Tensor | None, regions: th.Tensor, logit_scale: float
 ) -> tuple[th.Tensor, th.Tensor]:

@@ -116,7 +116,12 @@ class DairActor(_DairNet, BasePolicy):
         normalize_images: bool = True,
     ) -> None:
         super().__init__(
-            observation_space, action_space, features_extractor, features_dim, net_kwargs, normalize_images,
+            observation_space,
+            action_space,
+            features_extractor,
+            features_dim,
+            net_kwargs,
+            normalize_images,
             squash_output=True,
         )
         layout = self.layout

@@ -121,8 +121,12 @@ def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
 
 def _transfer_table(study: Study, task: Any, task_rows: list[dict[str, Any]]) -> list[str]:
     counts = sorted({task.n_objects, *task.transfer_n_objects})
-    lines = [f"### Transfer: success when trained on {task.n_objects} objects, evaluated with M objects",
-             "", "| method | " + " | ".join(f"M = {n}" for n in counts) + " |", "|---|" + "---|" * len(counts)]
+    lines = [
+        f"### Transfer: success when trained on {task.n_objects} objects, evaluated with M objects",
+        "",
+        "| method | " + " | ".join(f"M = {n}" for n in counts) + " |",
+        "|---|" + "---|" * len(counts),
+    ]
     for method in study.methods.values():
         finished = [r for r in task_rows if r["method"] == method.name and r["status"] == "finished"]
         cells = []
