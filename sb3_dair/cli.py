@@ -1,10 +1,13 @@
-"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,heatmap,video,curves} ...``.
+"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,heatmap,attention,video,curves} ...``.
 
 - ``evaluate MODEL [MODEL ...] --env ID``: deterministic episodes scored with the paper's criteria (success,
   domination, conflict, contact, finish steps), a table on stdout (mean +- std over episodes per model, and over models
   when several are given, e.g. seeds), ``--output`` JSON or CSV.
 - ``heatmap MODEL --env ID --output PNG [--step K] [--title T]``: a DAIR model's attention at step ``K`` (paper
   Figure 6), or over the whole episode without ``--step``.
+- ``attention MODEL [MODEL ...] --env ID [--episodes K] [--output FILE]``: statistics of the actor's attention over
+  ``K`` deterministic episodes (the DAIR penalty's value, saturation, entropy, where the weight goes; see
+  :mod:`sb3_dair.attention_stats`), one row per model, ``--output`` CSV, Markdown or JSON.
 - ``video MODEL --env ID --output MP4|GIF [--attention]``: an offscreen-rendered rollout, optionally with attention
   bars.
 - ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv``, TensorBoard or monitor logs.
@@ -34,7 +37,7 @@ from bimanual_gym.metrics import CRITERIA, DEFAULT_CONFLICT_DISTANCE, aggregate,
 from sb3_dair.tools.algorithms import ALGORITHMS
 from sb3_dair.tools.files import atomic_write_text
 from sb3_dair.tools.options import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
-from sb3_dair.tools.tables import frame, json_safe, to_text, write_table
+from sb3_dair.tools.tables import TABLE_SUFFIXES, frame, json_safe, to_text, write_table
 from sb3_dair.validation import non_negative_int, positive_float, positive_int
 
 #: table columns: (summary key, header, scale) -- rates are shown in percent as in the paper's tables
@@ -176,6 +179,31 @@ def default_heatmap_title(model: str | os.PathLike, env_id: str, seed: int) -> s
     return f"{'/'.join(parts)}, {env_id}, env seed {seed}"
 
 
+def cmd_attention(args: argparse.Namespace) -> int:
+    from sb3_dair.attention_stats import ATTENTION_STATISTICS, attention_over_episodes
+    from sb3_dair.evaluation import has_attention, load_model
+
+    if args.output is not None and args.output.suffix.lower() not in TABLE_SUFFIXES:
+        raise ValueError(f"--output must end with one of {TABLE_SUFFIXES}, got {args.output.name!r}")
+    env = make_env(args.env, parse_env_kwargs(args.env_kwargs))
+    loaded = [load_model(path, env, args.algo, **_trust(args)) for path in args.models]  # all checked first
+    for path, (model, algo, _) in zip(args.models, loaded, strict=True):
+        if not has_attention(model):
+            raise ValueError(f"{path} is a {algo} model without attention; attention needs a DAIR / Attention model")
+    rows = [
+        {"model": str(path), "algo": algo, **attention_over_episodes(model, env, args.episodes, args.seed)}
+        for path, (model, algo, _) in zip(args.models, loaded, strict=True)
+    ]
+    env.close()
+    table = frame(rows, ["model", "algo", *ATTENTION_STATISTICS, "episodes", "steps"])
+    print(f"{args.env}: actor attention over {args.episodes} deterministic episodes per model, seeds from {args.seed}")
+    print(to_text(table.round(3)))
+    if args.output is not None:
+        write_table(table, args.output)
+        print(f"wrote {args.output}")
+    return 0
+
+
 def cmd_heatmap(args: argparse.Namespace) -> int:
     from sb3_dair.plots import plot_attention_episode, plot_attention_step
 
@@ -252,6 +280,12 @@ def build_parser() -> argparse.ArgumentParser:
     heatmap.add_argument("--output", type=Path, required=True, help="PNG file")
     heatmap.add_argument("--title", help="figure title; default: the model's path, the env and the seed")
     heatmap.set_defaults(func=cmd_heatmap)
+
+    attention = commands.add_parser("attention", help="attention statistics of DAIR / Attention models")
+    _add_model_args(attention, several=True)
+    attention.add_argument("--episodes", type=positive_int, default=10)
+    attention.add_argument("--output", type=Path, help="table file, .csv, .md or .json")
+    attention.set_defaults(func=cmd_attention)
 
     video = commands.add_parser("video", help="video of one deterministic rollout")
     _add_model_args(video)
