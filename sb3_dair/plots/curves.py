@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import EngFormatter
 from stable_baselines3.common.monitor import Monitor, get_monitor_files, load_results
 from stable_baselines3.common.results_plotter import X_TIMESTEPS, ts2xy
 
@@ -203,6 +204,7 @@ def plot_learning_curves(
             line = ax.plot(steps, mean, color=f"C{color}", label=f"{method} ({_count(len(seeds), 'seed')})")[0]
             ax.fill_between(steps, mean - std, mean + std, color=line.get_color(), alpha=0.25, linewidth=0)
         ax.set_xlabel("environment steps")
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # "150k": full step counts run into each other
         ax.set_ylabel(LABELS.get(metric, metric))
         ax.grid(alpha=0.3)
     if not plotted:
