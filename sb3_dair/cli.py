@@ -154,14 +154,21 @@ def _evaluation_result(
     }
 
 
+def _require_attention(path: str, model: Any, algo: str) -> None:
+    from sb3_dair.evaluation import has_attention
+
+    if not has_attention(model):
+        raise ValueError(f"{path} is a {algo} model without attention; attention needs a DAIR / Attention model")
+
+
 def _attention_episode(args: argparse.Namespace, **env_extra: Any):
-    from sb3_dair.evaluation import has_attention, load_model, run_episode
+    from sb3_dair.evaluation import load_model, run_episode
 
     env = make_env(args.env, parse_env_kwargs(args.env_kwargs), **env_extra)
     model, algo, _ = load_model(args.model, env, args.algo, **_trust(args))
     want_attention = getattr(args, "attention", True)
-    if want_attention and not has_attention(model):
-        raise ValueError(f"{args.model} is a {algo} model without attention; attention needs a DAIR / Attention model")
+    if want_attention:
+        _require_attention(args.model, model, algo)
     episode = run_episode(model, env, args.seed, attention=want_attention, render=bool(env_extra))
     env.close()
     return episode
@@ -181,15 +188,14 @@ def default_heatmap_title(model: str | os.PathLike, env_id: str, seed: int) -> s
 
 def cmd_attention(args: argparse.Namespace) -> int:
     from sb3_dair.attention_stats import ATTENTION_STATISTICS, attention_over_episodes
-    from sb3_dair.evaluation import has_attention, load_model
+    from sb3_dair.evaluation import load_model
 
     if args.output is not None and args.output.suffix.lower() not in TABLE_SUFFIXES:
         raise ValueError(f"--output must end with one of {TABLE_SUFFIXES}, got {args.output.name!r}")
     env = make_env(args.env, parse_env_kwargs(args.env_kwargs))
     loaded = [load_model(path, env, args.algo, **_trust(args)) for path in args.models]  # all checked first
     for path, (model, algo, _) in zip(args.models, loaded, strict=True):
-        if not has_attention(model):
-            raise ValueError(f"{path} is a {algo} model without attention; attention needs a DAIR / Attention model")
+        _require_attention(path, model, algo)
     rows = [
         {"model": str(path), "algo": algo, **attention_over_episodes(model, env, args.episodes, args.seed)}
         for path, (model, algo, _) in zip(args.models, loaded, strict=True)
