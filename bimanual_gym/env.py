@@ -130,7 +130,7 @@ class BimanualEnv(gym.Env):
             raise gym.error.ResetNeeded("call reset() before step(): the goals and start poses are set by reset()")
         action = self._check_action(action)
         self.robot_group.set_actions(action)
-        mujoco.mj_step(self.model, self.data, nstep=self.scene.n_substeps)
+        self.robot_group.simulate(self.scene.n_substeps)
         observation = self._observation()
         distances = self._goal_distances(observation)
         info = self._info(observation, distances)

@@ -38,6 +38,9 @@ def stiff_contact(timestep: float) -> dict:
 
 SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 
+# MuJoCo's default geom friction (sliding, torsional, rolling), as a contact pair's five coefficients.
+_DEFAULT_PAIR_FRICTION = [1.0, 1.0, 0.005, 0.0001, 0.0001]
+
 
 def _translates_only(model: mujoco.MjModel, body: int) -> bool:
     """Whether every joint between ``body`` and the world is a slide joint (the body can translate, never rotate)."""
@@ -144,10 +147,11 @@ class RegionReader:
 class FreeBlock(Region):
     """A cube on a free joint (Fetch's ``object0``: 5 cm, 2 kg, joint damping 0.01).
 
-    Its own contacts keep MuJoCo's default softness, which the scripted grasps and stacks are tuned on: harder ones
-    (the Fetch geoms' or :func:`stiff_contact`) pinch so rigidly that a block chatters between two fingers and the
-    stacking success drops from 0.9 to 0.6. The table and floor are hard (their ``solmix`` wins), so a block pressed or
-    dropped onto them does not sink in.
+    Its contacts with the fingers keep MuJoCo's default softness, which the scripted grasps and stacks are tuned on:
+    harder ones (the Fetch geoms' or :func:`stiff_contact`) pinch so rigidly that a block chatters between two fingers
+    and the stacking success drops from 0.9 to 0.6. The table and floor are hard (their ``solmix`` wins), so a block
+    pressed or dropped onto them does not sink in, and so are the contacts between two blocks
+    (:func:`stiffen_block_block_contacts`).
     """
 
     def __init__(self, name: str, rgba: tuple[float, float, float, float], half_size: float = 0.025) -> None:
@@ -171,6 +175,22 @@ class FreeBlock(Region):
     def set_position(self, position: np.ndarray) -> None:
         self.data.qpos[self.qpos_adr : self.qpos_adr + 7] = [*position, 1.0, 0.0, 0.0, 0.0]
         self.data.qvel[self.dof_adr : self.dof_adr + 6] = 0.0
+
+
+def stiffen_block_block_contacts(spec: mujoco.MjSpec, blocks: Sequence[FreeBlock]) -> None:
+    """Give every pair of ``blocks`` the hard contact of :func:`stiff_contact`, as explicit contact pairs (which
+    replace MuJoCo's mixing of the two geoms' parameters for that pair only).
+
+    A finger that closes on a block alone flings it at over 1 m/s; at the default softness (20 ms) it then sank 2 cm
+    into the block it hit.
+    """
+    hard = stiff_contact(spec.option.timestep)
+    del hard["solmix"]  # a pair's own parameters are used as they are
+    for index, first in enumerate(blocks):
+        for second in blocks[index + 1 :]:
+            spec.add_pair(
+                geomname1=first.name, geomname2=second.name, condim=3, friction=_DEFAULT_PAIR_FRICTION, **hard
+            )
 
 
 class PlanarDisc(Region):

@@ -55,6 +55,16 @@ class Robot(ABC):
     def set_action(self, action: np.ndarray) -> None:
         """Apply this robot's (already validated and clipped) action slice before the physics substeps."""
 
+    #: whether :meth:`limit_contact_push` must run before every physics substep (a drive that can push with
+    #: practically unbounded force into what it touches)
+    limits_contact_push = False
+
+    def limit_contact_push(self) -> None:
+        """Bound how hard this robot's drive pushes into its current contacts, before the next physics substep.
+
+        Called only when :attr:`limits_contact_push` is set, so only the robots that set it implement it."""
+        raise NotImplementedError(f"{type(self).__name__} sets limits_contact_push but has no limit_contact_push")
+
     @abstractmethod
     def state(self) -> np.ndarray:
         """This robot's entity state, shape ``(state_dim,)``."""
@@ -88,6 +98,7 @@ class RobotGroup:
         bounds = np.cumsum([0] + [robot.action_dim for robot in self.robots]).tolist()
         self.action_slices = [slice(start, stop) for start, stop in pairwise(bounds)]
         self.action_dim = bounds[-1]
+        self._push_limited = [robot for robot in self.robots if robot.limits_contact_push]
 
     @staticmethod
     def of(robots: Sequence[Robot]) -> RobotGroup:
@@ -99,6 +110,17 @@ class RobotGroup:
         """Apply the joint action (validated and clipped), each robot its slice."""
         for robot, part in zip(self.robots, self.action_slices, strict=True):
             robot.set_action(action[part])
+
+    def simulate(self, n_substeps: int) -> None:
+        """Advance the physics by one env step of ``n_substeps`` substeps, after :meth:`set_actions`."""
+        model, data = self.robots[0].model, self.robots[0].data
+        if not self._push_limited:
+            mujoco.mj_step(model, data, nstep=n_substeps)
+            return
+        for _ in range(n_substeps):
+            for robot in self._push_limited:
+                robot.limit_contact_push()
+            mujoco.mj_step(model, data)
 
     def states(self) -> np.ndarray:
         """Entity states ``(N, state_dim)``."""

@@ -17,6 +17,12 @@ GRIPPER_LOCKS = (None, "open", "closed")
 _GRIPPER_DOWN = np.array([np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0])
 _FINGER_OPEN = 0.05
 
+# Contact depth (m) past which the mocap weld stops pushing a gripper or finger deeper. The weld pulls with practically
+# unbounded force (kilonewtons towards a 5 cm target), while a block's contact yields about 100 N per cm, so unbounded
+# it sank fingers 1-3 cm into blocks and blocks into the table within one step (docs/reliability.md, "Contacts"). In
+# the scripted pick-and-place, 90% of the hands' contacts are under 0.4 mm deep: grasping and carrying are unchanged.
+CONTACT_PUSH_DEPTH = 0.003
+
 
 def yaw_quaternion(yaw: float) -> np.ndarray:
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
@@ -28,6 +34,10 @@ class FetchArm(Robot):
     Action ``[dx, dy, dz, grip]`` in ``[-1, 1]``: the end-effector target moves by ``action[:3] * 0.05`` m from
     the gripper's current position (world frame), the gripper orientation is held pointing down, and both fingers
     are position-controlled to ``finger position + grip`` (so ``+1`` opens, ``-1`` closes), as in Fetch.
+
+    One bound keeps contacts physical, where Fetch has none: before every physics substep, the mocap target is held
+    back along the normal of each contact of the gripper or fingers that is deeper than :data:`CONTACT_PUSH_DEPTH`,
+    so that the weld stops pushing deeper into it. Free motion, and contacts shallower than that, are exactly Fetch's.
 
     Entity state (24 values): 7 arm joint positions, 7 arm joint velocities x dt, gripper-site position (3),
     gripper-site linear velocity x dt (3), 2 finger positions, 2 finger velocities x dt. Velocities are
@@ -92,8 +102,13 @@ class FetchArm(Robot):
         model.eq_data[weld, :10] = [0, 0, 0, 0, 0, 0, 1, 0, 0, 0]
         self._indices = _Indices([self])
 
+    limits_contact_push = True
+
     def set_action(self, action: np.ndarray) -> None:
         _drive(self._indices, action[None])
+
+    def limit_contact_push(self) -> None:
+        _limit_contact_push(self._indices)
 
     def place(self, target: np.ndarray) -> None:
         # The weld drives gripper_link (not the grip site) onto the mocap; the site sits 2 cm below the link.
@@ -132,6 +147,12 @@ class _Indices:
         self.finger_dof = np.array([arm.finger_dof for arm in arms])
         self.finger_actuators = np.array([arm.finger_actuators for arm in arms])
         self.velocity = np.zeros((len(arms), 6))
+        self.link_bodies = np.array([arm.gripper_body for arm in arms])
+        # Row of the arm whose gripper or fingers a geom belongs to, -1 for every other geom.
+        hand_of_geom = np.full(self.model.ngeom, -1)
+        for row, arm in enumerate(arms):
+            hand_of_geom[arm.gripper_geom_ids] = row
+        self.hand_of_geom: list[int] = hand_of_geom.tolist()
 
 
 # One formula for one arm and for a group (rows of ``index`` and of ``actions``).
@@ -143,6 +164,38 @@ def _drive(index: _Indices, actions: np.ndarray) -> None:
         views.ctrl[index.finger_actuators] = views.qpos[index.finger_qpos] + actions[:, 3:4]
     else:
         views.ctrl[index.finger_actuators] = _FINGER_OPEN if index.gripper_lock == "open" else 0.0
+
+
+def _limit_contact_push(index: _Indices) -> None:
+    # Runs before every substep: plain Python lists, because numpy's per-call cost exceeds the work on ~10 contacts.
+    data = index.views.data
+    n_contacts = data.ncon
+    if n_contacts == 0:
+        return
+    contact, hand_of_geom = data.contact, index.hand_of_geom
+    pairs = [
+        (k, hand_of_geom[g1], hand_of_geom[g2])
+        for k, (g1, g2) in enumerate(contact.geom[:n_contacts].tolist())
+        if hand_of_geom[g1] != hand_of_geom[g2]
+    ]
+    if not pairs:
+        return
+    distances = contact.dist[:n_contacts].tolist()
+    deep = [(k, hand1, hand2) for k, hand1, hand2 in pairs if -distances[k] > CONTACT_PUSH_DEPTH]
+    if not deep:
+        return
+    frames = contact.frame[:n_contacts]
+    for k, hand1, hand2 in deep:
+        allowed = CONTACT_PUSH_DEPTH + distances[k]  # negative: the excess depth, to back out of
+        normal = frames[k, :3]
+        # MuJoCo's normal points from geom1 to geom2: towards the hand when the hand is geom2.
+        for row, towards_hand in ((hand1, -normal), (hand2, normal)):
+            if row < 0:
+                continue
+            mocap = index.mocaps[row]
+            into = -float((data.mocap_pos[mocap] - data.xpos[index.link_bodies[row]]) @ towards_hand)
+            if into > allowed:
+                data.mocap_pos[mocap] += (into - allowed) * towards_hand
 
 
 def _states(index: _Indices) -> np.ndarray:
@@ -171,6 +224,12 @@ class FetchGroup(RobotGroup):
 
     def set_actions(self, action: np.ndarray) -> None:
         _drive(self.index, action.reshape(len(self.robots), FetchArm.action_dim))
+
+    def simulate(self, n_substeps: int) -> None:
+        index = self.index
+        for _ in range(n_substeps):
+            _limit_contact_push(index)
+            mujoco.mj_step(index.model, index.views.data)
 
     def states(self) -> np.ndarray:
         return _states(self.index)

@@ -11,7 +11,7 @@ import numpy as np
 
 from bimanual_gym.checks import check_real
 from bimanual_gym.collision import boxes_as_meshes
-from bimanual_gym.regions import Region
+from bimanual_gym.regions import FreeBlock, Region, stiffen_block_block_contacts
 from bimanual_gym.robots.base import Robot
 
 # Distinct colours for objects and their goal markers, in region order (cycled beyond ten).
@@ -206,6 +206,7 @@ class TableScene(ABC):
 
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """Compile the scene, bind robots and regions, and record the robots' home configuration."""
+        stiffen_block_block_contacts(self.spec, [r for r in self._regions if isinstance(r, FreeBlock)])
         boxes_as_meshes(self.spec)
         self.model = self.spec.compile()
         # The spec has done its job, and it would stop the env from pickling or deep-copying (MjSpec does neither).
