@@ -70,14 +70,18 @@ def test_gripper_driven_down_onto_a_block_stays_within_a_centimetre():
 
 
 def test_fetch_group_steps_exactly_as_the_per_robot_loop():
-    """The vectorised contact push limit computes what each arm's own does (contacts between the two hands too)."""
-    grouped, looped = (gym.make("BimanualStackTower-v0").unwrapped for _ in range(2))
+    """The vectorised contact push limit computes what each arm's own does, through presses where it engages."""
+    grouped, looped = (gym.make("BimanualRearrange-v0", n_objects=1).unwrapped for _ in range(2))
     looped.robot_group = RobotGroup(looped.robots)
     for env in (grouped, looped):
-        env.reset(seed=3)
-        env.action_space.seed(3)
-        for _ in range(300):
-            env.step(env.action_space.sample())
+        observation, _ = env.reset(seed=0)
+        robot, above = env.robots[0], observation["achieved_goal"][:3] + np.array([0.0, 0.0, 0.1])
+        for _ in range(30):
+            env.step(_steer(env, robot, above, grip=-1.0))
+        down = np.zeros(env.action_space.shape, dtype=np.float32)
+        down[2] = down[3] = down[6] = -1.0
+        for _ in range(15):
+            env.step(down)
     assert np.array_equal(grouped.data.qpos, looped.data.qpos)
     assert np.array_equal(grouped.data.mocap_pos, looped.data.mocap_pos)
 
