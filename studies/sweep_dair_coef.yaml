@@ -3,13 +3,14 @@
 # domination and conflict are read off policies that do not solve the task; this sweep runs the one-disc CPU task
 # instead, which DAIR learns within the main job's budget (0.88-0.96 success after 120k steps, README), so that the
 # term's effect on domination and conflict is measured on working policies. coef_0 is Attention on it. Everything else
-# is cpu_repro's (tests/test_study.py checks it); one seed.
+# is cpu_repro's (tests/test_study.py checks it); two seeds (seed 1 was added after
+# seed 0 had run; a run's settings hold only its own seed, so the seed-0 results stay valid).
 #
-#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml   # 5 runs, two side by side; ~35-45 min each on 2 cores
+#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml   # 10 runs, two side by side; ~35-45 min each on 2 cores
 #
 name: sweep_dair_coef
 output_dir: results/sweep_dair_coef
-seeds: [0]
+seeds: [0, 1]
 # The paper does not say how inputs are normalised; x10 brings table positions (metres) to O(1).
 input_scale: 10.0
 checkpoint_every: 10000          # env steps between checkpoints (model + replay buffer + run state)
