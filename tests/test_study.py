@@ -57,7 +57,12 @@ def test_committed_study_files_are_valid():
     # every method gets the same training settings
     assert all(not method.training for method in full.methods.values())
     load_study(STUDIES / "smoke.yaml")
-    load_study(STUDIES / "search_rearrange.yaml")
+    search = load_study(STUDIES / "search_rearrange.yaml")
+    utd = load_study(STUDIES / "search_rearrange_utd.yaml")  # step 2 changes the updates per transition only
+    assert utd.training == {**search.training, "gradient_steps": 2 * search.training["gradient_steps"]}
+    assert utd.methods == search.methods and utd.seeds == search.seeds and utd.evaluation == search.evaluation
+    step1, step2 = search.tasks["rearrange_2disc"], utd.tasks["rearrange_2disc"]
+    assert step2.curriculum[0] == step1.curriculum[0] and step2.env() == step1.env()
     sweep = load_study(STUDIES / "sweep_dair_coef.yaml")  # only dair_coef varies, over the 0.01-0.2 and 0
     assert {m.settings["dair_coef"] for m in sweep.methods.values()} == {0.0, 0.01, 0.05, 0.1, 0.2}
     assert all(
