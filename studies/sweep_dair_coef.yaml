@@ -6,7 +6,7 @@
 # is cpu_repro's (tests/test_study.py checks it); two seeds (seed 1 was added after
 # seed 0 had run; a run's settings hold only its own seed, so the seed-0 results stay valid).
 #
-#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml   # 10 runs, two side by side; ~35-45 min each on 2 cores
+#   python -m sb3_dair.study run studies/sweep_dair_coef.yaml   # 10 runs, two side by side; 27-44 min each on 2 cores
 #
 name: sweep_dair_coef
 output_dir: results/sweep_dair_coef
