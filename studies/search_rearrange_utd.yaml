@@ -1,9 +1,10 @@
 # Preset search, step 2 (docs/results.md, "Preset search"): step 1's study with one change, one update per
 # transition instead of one per two (gradient_steps 4 with 4 envs): twice the gradient updates per env step, which
 # makes each env step dearer, since the gradient step takes most of a CPU run's time. The budget is 100k env steps,
-# 50k on one disc then 50k on two, so that a run stays near the issue's 30 minutes; step 1's learning curve at 100k
-# env steps (0.00 success for both methods, with half the updates) is the comparison. DAIR and Attention get the
-# same settings, seed and budget; tests/test_study.py checks that nothing else differs from step 1.
+# 50k on one disc then 50k on two, chosen to stay near the issue's 30 minutes (measured: 67-68 minutes per run, two
+# side by side, docs/results.md); step 1's learning curve at 100k env steps (0.00 success for both methods, with
+# half the updates) is the comparison. DAIR and Attention get the same settings, seed and budget; tests/test_study.py
+# checks that nothing else differs from step 1.
 #
 #   python -m sb3_dair.study run studies/search_rearrange_utd.yaml            # local Ray, 2 runs side by side
 #   python -m sb3_dair.study report studies/search_rearrange_utd.yaml         # tables and curves from the per-run files

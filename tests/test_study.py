@@ -61,6 +61,7 @@ def test_committed_study_files_are_valid():
     utd = load_study(STUDIES / "search_rearrange_utd.yaml")  # step 2 changes the updates per transition only
     assert utd.training == {**search.training, "gradient_steps": 2 * search.training["gradient_steps"]}
     assert utd.methods == search.methods and utd.seeds == search.seeds and utd.evaluation == search.evaluation
+    assert all(getattr(utd, name) == getattr(search, name) for name in ("resources", "input_scale", "checkpoint_every"))
     step1, step2 = search.tasks["rearrange_2disc"], utd.tasks["rearrange_2disc"]
     assert step2.curriculum[0] == step1.curriculum[0] and step2.env() == step1.env()
     sweep = load_study(STUDIES / "sweep_dair_coef.yaml")  # only dair_coef varies, over the 0.01-0.2 and 0
