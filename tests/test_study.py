@@ -75,6 +75,10 @@ def test_committed_study_files_are_valid():
     shared = ("training", "evaluation", "resources", "input_scale", "checkpoint_every")
     assert all(getattr(sweep, name) == getattr(full, name) for name in shared)
     assert sweep.tasks["rearrange_1disc"].env() == (CPU_ENV_ID, cpu_env_kwargs())  # the main job's task
+    confirm = load_study(STUDIES / "confirm_dair_coef.yaml")  # the sweep's coef 0 and 0.05 on fresh seeds
+    assert confirm.methods == {name: sweep.methods[name] for name in ("coef_0", "coef_0_05")}
+    assert not set(confirm.seeds) & set(sweep.seeds)
+    assert all(getattr(confirm, name) == getattr(sweep, name) for name in (*shared, "tasks"))
 
 
 @pytest.mark.parametrize(
