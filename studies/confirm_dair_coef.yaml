@@ -62,3 +62,13 @@ tasks:
     config: point_rearrange
     n_objects: 1
     budget: 120000
+
+# The test fixed in the header above (written into tables.md by the report; decided only when all 8 runs finished).
+planned_tests:
+  success_with_term:
+    task: rearrange_1disc
+    metric: success_rate
+    greater: coef_0_05
+    than: coef_0
+    seeds: [2, 3, 4, 5]
+    level: 0.05

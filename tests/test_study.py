@@ -41,6 +41,7 @@ TINY = {
         }
     },
 }
+PLANNED = {"dair_above_mlp": {"task": "rearrange", "metric": "success_rate", "greater": "dair", "than": "sac_mlp"}}
 
 
 def tiny(**changes):
@@ -95,6 +96,30 @@ def test_committed_study_files_are_valid():
         ({"methods": {"dair": {"algo": "ppo"}}}, "methods.dair.algo: must be one of"),
         ({"methods": {"dair": {"algo": "sac", "embed_dim": 8}}}, "methods.dair: unknown key 'embed_dim'"),
         ({"methods": {"m": {"algo": "maddpg", "other_actions": "mine"}}}, "methods.m.other_actions: must be one of"),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "metric": "reward"}}},
+            "planned_tests.t.metric: must be",
+        ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "greater": "ppo"}}},
+            "planned_tests.t.greater: must be one of ['dair', 'sac_mlp'], got 'ppo'",
+        ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "than": "dair"}}},
+            "planned_tests.t: 'greater' and 'than' must be two different methods",
+        ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "seeds": [0, 7]}}},
+            "planned_tests.t.seeds: must be distinct seeds of the study",
+        ),
+        (
+            {"planned_tests": {"t": {"task": "rearrange", "metric": "success_rate", "greater": "dair"}}},
+            "planned_tests.t: missing required key 'than'",
+        ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "level": 0}}},
+            "planned_tests.t.level: must be a number > 0",
+        ),
     ],
 )
 def test_invalid_study_files_are_refused_with_the_path_of_the_problem(change, message):
@@ -137,7 +162,7 @@ def _read_csv(path):
 
 
 def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
-    study = tiny()
+    study = tiny(planned_tests=PLANNED)
     results = run_study(study, tmp_path)
     assert [r["status"] for r in results] == ["finished"] * 4
     for result in results:
@@ -166,6 +191,8 @@ def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
     tables = report["tables"].read_text()
     assert "| dair | 2/2 |" in tables and "| sac_mlp | 2/2 |" in tables and "(n=2)" in tables
     assert "n/a (input width fixed)" in tables and "M = 3" in tables
+    # two runs against two: decided on all four, the smallest p-value this design allows is 1/6
+    assert "| `dair_above_mlp` | rearrange | success: dair > sac_mlp | 0, 1 | 4/4 |" in tables and "| 0.167 |" in tables
     assert [p.name for p in report["curves"]] == ["curves_rearrange.png"]
     assert report["curves"][0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(_read_csv(report["summary"])) == 4
@@ -210,7 +237,7 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
 
 
 def test_a_failed_run_is_recorded_and_reported(tmp_path):
-    study = tiny(seeds=[0])
+    study = tiny(seeds=[0], planned_tests=PLANNED)
     good, _ = study.runs()
     broken = copy.deepcopy(good)
     object.__setattr__(broken.method, "settings", {**broken.method.settings, "embed_dim": 0})  # past validation
@@ -220,6 +247,7 @@ def test_a_failed_run_is_recorded_and_reported(tmp_path):
     tables = write_report(study, tmp_path)["tables"].read_text()
     assert "| dair | 0/1 |" in tables and "dair seed 0: failed" in tables
     assert "sac_mlp seed 0: missing" in tables
+    assert "undecided: dair seed 0 is failed" in tables  # a failed run is not dropped from a planned test
 
 
 def test_cli_validate(tmp_path, capsys):

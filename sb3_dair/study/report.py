@@ -4,7 +4,8 @@ Written into the output folder:
 
 - ``tables.md``: per task, every criterion as mean +- std over the finished runs, a 95 % percentile-bootstrap
   confidence interval of the mean and the number of runs ``n`` that define it; the transfer table (trained on the
-  task's object count, evaluated on others); failed and missing runs named.
+  task's object count, evaluated on others); failed and missing runs named; the study's planned tests
+  (:mod:`sb3_dair.study.planned_tests`), decided or waiting for their runs.
 - ``summary.csv``: one row per run (status, final criteria, train time).
 - ``curves_<task>.png``: success, domination and conflict of the periodic evaluations against env steps, mean over
   seeds with a +- one standard deviation band.
@@ -27,6 +28,7 @@ import numpy as np
 
 from bimanual_gym.metrics import CRITERIA
 from sb3_dair.study.checkpoint import atomic_write_text
+from sb3_dair.study.planned_tests import PlannedTestResult, run_planned_tests
 from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, is_finished
 from sb3_dair.study.schema import Study
 
@@ -38,6 +40,8 @@ LABELS = {
     "finish_steps": "finish steps",
 }
 BOOTSTRAP_RESAMPLES = 10_000
+PLANNED_TEST_COLUMNS = ("test", "task", "hypothesis", "seeds", "runs finished", "U", "p", "smallest possible p",
+                        "level", "outcome")  # fmt: skip
 
 
 def collect(study: Study, output_dir: str | Path) -> list[dict[str, Any]]:
@@ -116,7 +120,46 @@ def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
             lines += ["Runs not finished (not in the means above): " + "; ".join(problems) + ".", ""]
         if task.transfer_n_objects:
             lines += _transfer_table(study, task, task_rows)
+    if study.planned_tests:
+        lines += planned_tests_markdown(run_planned_tests(study, rows))
     return "\n".join(lines)
+
+
+def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:
+    """The planned tests' section of ``tables.md``: one row per test, then each decided test's values per run."""
+    lines = [
+        "## Planned tests",
+        "",
+        "Fixed in the study file before its runs. Exact one-sided Mann-Whitney U test, the run as the unit; a test is "
+        "decided only when all of its planned runs have finished.",
+        "",
+        "| " + " | ".join(PLANNED_TEST_COLUMNS) + " |",
+        "|" + "---|" * len(PLANNED_TEST_COLUMNS),
+    ]
+    values = []
+    for result in results:
+        test = result.test
+        numbers = ["-", "-", "-"]
+        if result.status == "decided":
+            numbers = [f"{result.u_statistic:g}", f"{result.p_value:.3f}", f"{result.smallest_p:.3f}"]
+            outcome = f"{'shown' if result.shown else 'not shown'} at level {test.level:g}"
+            values.append(
+                f"- `{test.name}`: {test.greater} {_listed(result.greater_values)}; {test.than} "
+                f"{_listed(result.than_values)} (seeds {_listed(test.seeds)} in order)"
+            )
+        else:
+            outcome = "waiting for its runs" if result.status == "waiting" else f"undecided: {result.reason}"
+        row = [f"`{test.name}`", test.task, f"{LABELS[test.metric]}: {test.greater} > {test.than}", _listed(test.seeds),
+               f"{result.finished}/{result.planned}", *numbers, f"{test.level:g}", outcome]  # fmt: skip
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    if values:
+        lines += ["Values per run:", "", *values, ""]
+    return lines
+
+
+def _listed(values: tuple[float, ...]) -> str:
+    return ", ".join(f"{value:g}" for value in values)
 
 
 def _transfer_table(study: Study, task: Any, task_rows: list[dict[str, Any]]) -> list[str]:
@@ -188,6 +231,10 @@ def write_report(study: Study, output_dir: str | Path | None = None) -> dict[str
     atomic_write_text(output / "tables.md", markdown_tables(study, rows))
     atomic_write_text(output / "summary.csv", summary_csv(rows))
     pngs = plot_curves(study, rows, output)
+    for result in run_planned_tests(study, rows):
+        verdict = (f"p = {result.p_value:.3f}, {'shown' if result.shown else 'not shown'}" if result.status == "decided"
+                   else result.status + (f" ({result.reason})" if result.reason else ""))  # fmt: skip
+        print(f"[study {study.name}] planned test {result.test.name}: {verdict}", flush=True)
     print(f"[study {study.name}] report: {output / 'tables.md'}, {output / 'summary.csv'}, "
           f"{', '.join(str(p) for p in pngs) or 'no curves yet'}", flush=True)  # fmt: skip
     return {"tables": output / "tables.md", "summary": output / "summary.csv", "curves": pngs}

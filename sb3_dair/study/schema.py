@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from bimanual_gym.configs import CONFIGS, point_rearrange_kwargs
+from bimanual_gym.metrics import CRITERIA
 
 #: algorithms a method may use: ``dair`` (DAIR and Attention: sb3_dair.SAC + DairPolicy), ``sac`` (stock SB3 SAC,
 #: MultiInputPolicy), ``per_agent_sac`` (sb3_dair.SAC + PerAgentMlpPolicy), ``maddpg`` (sb3_dair.MADDPG)
@@ -200,6 +201,20 @@ class Task:
 
 
 @dataclasses.dataclass(frozen=True)
+class PlannedTest:
+    """A comparison fixed in the study file before its runs: is ``metric`` of method ``greater`` above that of method
+    ``than`` on ``task``, over the runs of ``seeds``, at ``level``? (:mod:`sb3_dair.study.planned_tests` tests it.)"""
+
+    name: str
+    task: str
+    metric: str
+    greater: str
+    than: str
+    seeds: tuple[int, ...]
+    level: float
+
+
+@dataclasses.dataclass(frozen=True)
 class Study:
     """A validated study: tasks x methods x seeds, shared training settings, evaluation protocol and resources."""
 
@@ -213,6 +228,7 @@ class Study:
     resources: dict[str, Any]
     methods: dict[str, Method]
     tasks: dict[str, Task]
+    planned_tests: tuple[PlannedTest, ...] = ()
 
     def runs(self) -> list[RunSpec]:
         """Every run of the grid, in task, method, seed order."""
@@ -299,7 +315,7 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     checker = _Checker()
     top = checker.mapping(content, "study")
     allowed = {"name", "output_dir", "seeds", "input_scale", "checkpoint_every", "training", "evaluation",
-               "resources", "methods", "tasks"}  # fmt: skip
+               "resources", "methods", "tasks", "planned_tests"}  # fmt: skip
     checker.unknown(top, allowed, "study")
     for key in ("name", "seeds", "methods", "tasks"):
         if key not in top:
@@ -345,10 +361,39 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     if "tasks" in top and not tasks and not checker.problems:
         checker.problems.append("tasks: must declare at least one task")
 
+    # names as declared, so that a method or task with problems of its own is not reported again here
+    declared = {key: list(top[key]) if isinstance(top.get(key), dict) else [] for key in ("methods", "tasks")}
+    planned_tests = tuple(
+        _parse_planned_test(checker, test_name, checker.mapping(raw, f"planned_tests.{test_name}"), declared, seeds)
+        for test_name, raw in checker.mapping(top.get("planned_tests"), "planned_tests").items()
+    )
+
     if checker.problems:
         raise StudyError(f"{source}: invalid study file:\n  " + "\n  ".join(checker.problems))
     return Study(name, output_dir, tuple(seeds), input_scale, checkpoint_every, training, evaluation, resources,
-                 methods, tasks)  # fmt: skip
+                 methods, tasks, planned_tests)  # fmt: skip
+
+
+def _parse_planned_test(
+    checker: _Checker, name: str, block: dict[str, Any], declared: dict[str, list[str]], seeds: list[int]
+) -> PlannedTest:
+    path = f"planned_tests.{name}"
+    checker.value(name, _name, path)
+    checker.unknown(block, {"task", "metric", "greater", "than", "seeds", "level"}, path)
+    for key in ("task", "metric", "greater", "than"):
+        if key not in block:
+            checker.problems.append(f"{path}: missing required key {key!r}")
+    task = checker.value(block["task"], _choice(*declared["tasks"]), f"{path}.task") if "task" in block else None
+    metric = checker.value(block["metric"], _choice(*CRITERIA), f"{path}.metric") if "metric" in block else None
+    greater, than = (checker.value(block[key], _choice(*declared["methods"]), f"{path}.{key}") if key in block else None
+                     for key in ("greater", "than"))  # fmt: skip
+    if greater is not None and greater == than:
+        checker.problems.append(f"{path}: 'greater' and 'than' must be two different methods, got {greater!r} twice")
+    test_seeds = checker.value(block.get("seeds", list(seeds)), _int_list(0), f"{path}.seeds") or []
+    if set(test_seeds) - set(seeds) or len(set(test_seeds)) != len(test_seeds):
+        checker.problems.append(f"{path}.seeds: must be distinct seeds of the study ({seeds}), got {test_seeds}")
+    level = checker.value(block.get("level", 0.05), _float(0, 1, open_min=True), f"{path}.level")
+    return PlannedTest(name, task, metric, greater, than, tuple(test_seeds), level)
 
 
 def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) -> Task | None:
