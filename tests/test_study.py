@@ -161,6 +161,35 @@ def _read_csv(path):
         return list(csv.DictReader(file))
 
 
+def test_a_study_extends_another_with_only_what_differs(tmp_path):
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump({**TINY, "planned_tests": PLANNED}))
+    child = {"extends": "base.yaml", "name": "child", "seeds": [3], "training": {"gradient_steps": 2}}
+    (tmp_path / "child.yaml").write_text(yaml.safe_dump(child))
+    base, study = load_study(tmp_path / "base.yaml"), load_study(tmp_path / "child.yaml")
+    assert study.training == {**base.training, "gradient_steps": 2}  # merged key by key
+    assert study.seeds == (3,) and study.methods == base.methods and study.tasks == base.tasks
+    assert study.evaluation == base.evaluation and study.resources == base.resources
+    # neither the other study's results folder nor its hypotheses are taken over
+    assert study.output_dir == "results/child" and study.planned_tests == () and base.planned_tests
+
+
+@pytest.mark.parametrize(
+    ("child", "message"),
+    [
+        ({"extends": "base.yaml"}, "a study that extends another needs its own 'name'"),
+        ({"extends": 5, "name": "c"}, "extends: must be the path of another study file, got 5"),
+        ({"extends": "nope.yaml", "name": "c"}, "study file not found: .*nope.yaml \\(extended by .*child.yaml\\)"),
+        ({"extends": "child.yaml", "name": "c"}, "the studies extend each other in a cycle"),
+        ({"extends": "base.yaml", "name": "c", "training": {"lr": 1}}, "training: unknown key 'lr'"),
+    ],
+)
+def test_a_bad_extension_is_refused_with_its_reason(tmp_path, child, message):
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump(TINY))
+    (tmp_path / "child.yaml").write_text(yaml.safe_dump(child))
+    with pytest.raises(StudyError, match=message):
+        load_study(tmp_path / "child.yaml")
+
+
 def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
     study = tiny(planned_tests=PLANNED)
     results = run_study(study, tmp_path)

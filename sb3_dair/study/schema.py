@@ -4,6 +4,11 @@ A study file is YAML read with ``yaml.safe_load`` (nothing in it is evaluated) a
 schema below before any work starts: unknown keys, wrong types and out-of-range values are reported together, each
 with its path in the file (``tasks.door.budget: must be an int >= 1, got -5``). See ``studies/cpu_repro.yaml`` for a
 commented example.
+
+A study may ``extends: other.yaml`` (a path relative to its own file) to state only what differs from another
+study: the ``training``, ``evaluation`` and ``resources`` blocks are merged key by key, every other key it gives
+replaces the other study's. It must have its own ``name``; ``output_dir`` and ``planned_tests`` are never taken over,
+so that it neither writes into the other study's results nor inherits hypotheses fixed for other runs.
 """
 
 from __future__ import annotations
@@ -440,13 +445,45 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
     return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer))
 
 
+#: blocks that a study which ``extends`` another merges key by key; its other keys replace the other study's
+MERGED_BLOCKS = ("training", "evaluation", "resources")
+#: keys a study never takes over from the study it extends
+NOT_EXTENDED = ("name", "output_dir", "planned_tests")
+
+
 def load_study(path: str | Path) -> Study:
-    """Read and validate a study file (``yaml.safe_load``; nothing in it is evaluated)."""
-    path = Path(path)
+    """Read and validate a study file (``yaml.safe_load``; nothing in it is evaluated), with the studies it
+    ``extends``."""
+    return parse_study(_read_extended(Path(path), ()), str(path))
+
+
+def _read_extended(path: Path, chain: tuple[Path, ...]) -> Any:
+    """The content of the study file at ``path`` with the study it extends merged in; ``chain``: the files that
+    extend it, to refuse a cycle."""
     try:
         content = yaml.safe_load(path.read_text())
     except FileNotFoundError:
-        raise StudyError(f"study file not found: {path}") from None
+        where = f" (extended by {chain[-1]})" if chain else ""
+        raise StudyError(f"study file not found: {path}{where}") from None
     except yaml.YAMLError as error:
         raise StudyError(f"{path}: not valid YAML: {error}") from error
-    return parse_study(content, str(path))
+    if not isinstance(content, dict) or "extends" not in content:
+        return content
+    content = dict(content)
+    base_name = content.pop("extends")
+    if not isinstance(base_name, str) or not base_name:
+        raise StudyError(f"{path}: extends: must be the path of another study file, got {base_name!r}")
+    if "name" not in content:
+        raise StudyError(f"{path}: a study that extends another needs its own 'name' (and writes to results/<name>)")
+    base_path = path.parent / base_name
+    if base_path.resolve() in {p.resolve() for p in (*chain, path)}:
+        cycle = " -> ".join(str(p) for p in (*chain, path, base_path))
+        raise StudyError(f"{path}: extends: the studies extend each other in a cycle: {cycle}")
+    base = _read_extended(base_path, (*chain, path))
+    if not isinstance(base, dict):
+        raise StudyError(f"{base_path}: must be a mapping to be extended by {path}, got {type(base).__name__}")
+    merged = {key: value for key, value in base.items() if key not in NOT_EXTENDED}
+    for key, value in content.items():
+        both_mappings = isinstance(value, dict) and isinstance(merged.get(key), dict)
+        merged[key] = {**merged[key], **value} if key in MERGED_BLOCKS and both_mappings else value
+    return merged
