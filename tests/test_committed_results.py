@@ -1,10 +1,12 @@
 """The committed study results agree with themselves: the tables are what the report makes of the per-run files, every
-finished run ships its model, and the run counts quoted in the docs are the committed ones."""
+finished run ships its model, which loads without reading any pickle, and the run counts quoted in the docs are the
+committed ones."""
 
 from __future__ import annotations
 
 import json
 import re
+import warnings
 from pathlib import Path
 
 import pytest
@@ -28,6 +30,32 @@ def test_tables_are_regenerated_from_the_per_run_files(name):
     rows = collect(study, output)
     assert markdown_tables(study, rows) == (output / "tables.md").read_text()
     assert summary_csv(rows) == (output / "summary.csv").read_text()
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_every_method_s_models_load_without_trusting_the_file(name):
+    """What the issue promises: anyone can re-evaluate a committed model with ``python -m sb3_dair evaluate``, which
+    reads no pickle unless told to (``--trust-model``)."""
+    import gymnasium as gym
+
+    from sb3_dair.evaluation import load_model
+
+    study = load_study(ROOT / "studies" / f"{name}.yaml")
+    checked = set()
+    for run in study.runs():  # one model per (task, method): the file format is the method's, not the seed's
+        folder = run.directory(ROOT / "results" / name)
+        if (run.task.name, run.method.name) in checked or not (folder / "model.zip").is_file():
+            continue
+        env_id, env_kwargs = run.task.env()
+        env = gym.make(env_id, **env_kwargs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # models trained before stock SAC recorded its task
+            model, _, _ = load_model(folder / "model.zip", env)
+        action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+        assert env.action_space.contains(action), run.key
+        env.close()
+        checked.add((run.task.name, run.method.name))
+    assert len(checked) == len(study.tasks) * len(study.methods)
 
 
 @pytest.mark.parametrize("name", STUDIES)

@@ -17,6 +17,8 @@ from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run
 from sb3_dair.study.checkpoint import read_checkpoint
 from sb3_dair.study.grid import pending_runs
 from sb3_dair.study.run import _comparable, execute_run_safely
+from sb3_dair.tools.model_files import read_raw_data
+from sb3_dair.tools.task_record import TASK_KEY
 
 STUDIES = Path(__file__).resolve().parent.parent / "studies"
 
@@ -199,6 +201,8 @@ def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
         assert result["num_timesteps"] == 300 and result["budget"] == 300
         assert {"model.zip", "result.json", "curve.csv", "metrics.csv"} <= {p.name for p in folder.iterdir()}
         assert not (folder / "checkpoint").exists()  # replay buffers are removed once the run is finished
+        # every model records its task, stock SB3 SAC's too, so that evaluate can refuse it on another one
+        assert read_raw_data(folder / "model.zip")[TASK_KEY]["env_id"] == CPU_ENV_ID
         curve = _read_csv(folder / "curve.csv")
         assert [int(row["num_timesteps"]) for row in curve] == [100, 200, 300]
         assert 0.0 <= float(curve[-1]["success_rate"]) <= 1.0

@@ -15,6 +15,7 @@ from sb3_dair.dair import SAC, DairPolicy
 from sb3_dair.maddpg import MADDPG
 from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
 from sb3_dair.study.schema import Method, Study, StudyError
+from sb3_dair.tools.task_record import remember_task
 
 #: the class that saves and loads each algorithm's models
 ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {
@@ -70,7 +71,9 @@ def build_model(
         return SAC(PerAgentMlpPolicy, env, policy_kwargs=policy_kwargs, **common)
     policy_kwargs["features_extractor_class"] = ScaledCombinedExtractor
     if method.algo == "sac":
-        return sb3.SAC("MultiInputPolicy", env, policy_kwargs=policy_kwargs, **common)
+        model = sb3.SAC("MultiInputPolicy", env, policy_kwargs=policy_kwargs, **common)
+        remember_task(model)  # stock SAC does not record its task by itself; sb3_dair's algorithms do when saving
+        return model
     if method.algo == "maddpg":
         policy_kwargs["n_critics"] = settings["n_critics"]
         return MADDPG(

@@ -42,6 +42,8 @@ ALLOWED_NAMES: dict[str, str] = {
     "OrnsteinUhlenbeckActionNoise": "stable_baselines3.common.noise:OrnsteinUhlenbeckActionNoise",
     "DairPolicy": "sb3_dair.dair.policies:DairPolicy",
     "EntityAttentionNet": "sb3_dair:EntityAttentionNet",
+    "ScaledCombinedExtractor": "sb3_dair.mlp.extractors:ScaledCombinedExtractor",
+    "PerAgentMlpPolicy": "sb3_dair.mlp.policies:PerAgentMlpPolicy",
     "BimanualMetricsCallback": "sb3_dair.callbacks:BimanualMetricsCallback",
     "BimanualEvalCallback": "sb3_dair.callbacks:BimanualEvalCallback",
 }

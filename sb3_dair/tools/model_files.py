@@ -12,7 +12,8 @@ An SB3 zip stores some values (spaces, schedules, the policy class, buffers) as 
   schedule becomes the constant ``learning_rate`` of the file, or 0: training continued from such a file takes the
   schedule of its config, as the zoo and the curriculum do);
 - the state of an interrupted rollout (last observation, episode buffers) is dropped (SB3 starts a new episode);
-- the action noise is rebuilt from its saved mean and standard deviation;
+- the action noise (normal, or SB3's per-env copies of one normal noise with several envs) is rebuilt from its saved
+  mean and standard deviation;
 - anything else pickled is refused with a message naming ``--trust-model``.
 
 The weights are read by SB3 with ``torch.load(weights_only=True)``. ``trust_model=True`` (``--trust-model``) is the
@@ -35,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.noise import NormalActionNoise, VectorizedActionNoise
 from stable_baselines3.common.type_aliases import TrainFreq, TrainFrequencyUnit
 from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv
@@ -172,12 +173,24 @@ def _schedule(key: str, entry: Mapping[str, Any], raw: Mapping[str, Any]) -> Any
     return FloatSchedule(value) if key != "learning_rate" else value
 
 
-def _noise(entry: Mapping[str, Any]) -> NormalActionNoise | None:
-    if not str(entry.get(":type:", "")).endswith("NormalActionNoise'>"):
-        raise UntrustedModelError(f"cannot rebuild the saved action noise {entry.get(':type:')}; {TRUST_HINT}")
-    mean = np.array(str(entry["_mu"]).strip("[]").split(), dtype=np.float64)
-    sigma = np.array(str(entry["_sigma"]).strip("[]").split(), dtype=np.float64)
-    return NormalActionNoise(mean, sigma)
+#: ``repr`` of a NormalActionNoise, as SB3 writes it for the base noise of a VectorizedActionNoise
+_NORMAL_NOISE_REPR = re.compile(r"NormalActionNoise\(mu=\[(?P<mu>[^\]]*)\], sigma=\[(?P<sigma>[^\]]*)\]\)")
+
+
+def _floats(text: str) -> np.ndarray:
+    return np.array(str(text).strip("[]").split(), dtype=np.float64)
+
+
+def _noise(entry: Mapping[str, Any]) -> NormalActionNoise | VectorizedActionNoise:
+    kind = str(entry.get(":type:", ""))
+    if kind.endswith(".NormalActionNoise'>"):
+        return NormalActionNoise(_floats(entry["_mu"]), _floats(entry["_sigma"]))
+    if kind.endswith(".VectorizedActionNoise'>"):
+        base = _NORMAL_NOISE_REPR.fullmatch(str(entry.get("_base_noise", "")).strip())
+        n_envs = entry.get("n_envs")
+        if base is not None and isinstance(n_envs, int) and not isinstance(n_envs, bool) and n_envs >= 1:
+            return VectorizedActionNoise(NormalActionNoise(_floats(base["mu"]), _floats(base["sigma"])), n_envs)
+    raise UntrustedModelError(f"cannot rebuild the saved action noise {entry.get(':type:')}; {TRUST_HINT}")
 
 
 def safe_custom_objects(raw: Mapping[str, Any], algo_class: type[BaseAlgorithm], env: gym.Env | VecEnv) -> dict:
