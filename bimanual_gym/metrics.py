@@ -11,6 +11,9 @@
   paper's definitions.
 - Finish steps: the first step (1-based) at which ``is_success`` holds, over successful episodes only (an episode is
   successful when ``is_success`` holds at its last step). The success rate is reported beside them.
+- Beyond the paper, ``goals_reached``: the share of the task's goal regions at their goals at the episode's last step
+  (``info["goal_reached"]``, helper regions such as a door included), which tells a failed episode that placed one
+  object of two from one that placed none. It is reported beside the criteria, not among them.
 
 :func:`summarize` averages episodes of one model; :func:`aggregate` averages several models' (seeds') summaries, as the
 paper's tables report mean +- std over seeds.
@@ -41,6 +44,7 @@ class EpisodeMetrics:
     contact_rate: float
     finish_step: int | None
     length: int
+    goals_reached: float
 
 
 def episode_metrics(infos: Sequence[dict], conflict_distance: float = DEFAULT_CONFLICT_DISTANCE) -> EpisodeMetrics:
@@ -59,6 +63,7 @@ def episode_metrics(infos: Sequence[dict], conflict_distance: float = DEFAULT_CO
         contact_rate=float(np.mean([bool(info["robots_in_contact"]) for info in infos])),
         finish_step=int(successes[0]) + 1 if len(successes) else None,
         length=len(infos),
+        goals_reached=float(np.mean(infos[-1]["goal_reached"])),
     )
 
 
@@ -82,6 +87,7 @@ def summarize(episodes: Iterable[EpisodeMetrics]) -> dict[str, float | int]:
     for name in CRITERIA:
         summary[name], summary[f"{name}_std"] = _mean_std(values[name])
     summary["untouched_episodes"] = len(episodes) - len(dominations)
+    summary["goals_reached"], summary["goals_reached_std"] = _mean_std([e.goals_reached for e in episodes])
     return summary
 
 
@@ -98,7 +104,7 @@ def aggregate(summaries: Sequence[dict[str, float | int]]) -> dict[str, float | 
         "episodes": int(sum(s["episodes"] for s in summaries)),
         "untouched_episodes": int(sum(s["untouched_episodes"] for s in summaries)),
     }
-    for name in CRITERIA:
+    for name in (*CRITERIA, "goals_reached"):
         defined = [float(s[name]) for s in summaries if np.isfinite(s[name])]
         result[name], result[f"{name}_std"] = _mean_std(defined)
         result[f"{name}_runs"] = len(defined)

@@ -47,6 +47,7 @@ TABLE_COLUMNS = (
     ("conflict_rate", "conflict %", 100.0),
     ("contact_rate", "contact %", 100.0),
     ("finish_steps", "finish steps", 1.0),
+    ("goals_reached", "goals reached %", 100.0),
 )
 
 

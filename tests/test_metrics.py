@@ -6,15 +6,17 @@ import pytest
 from bimanual_gym.metrics import CRITERIA, aggregate, episode_metrics, summarize
 
 
-def trace(interacting, distances=None, success=None, contact=None):
+def trace(interacting, distances=None, success=None, contact=None, reached=None):
     n = len(interacting)
     distances = distances if distances is not None else [1.0] * n
     success = success if success is not None else [False] * n
     contact = contact if contact is not None else [False] * n
+    reached = reached if reached is not None else [[bool(s), bool(s)] for s in success]
     return [
-        {"interacting": np.array(i), "gripper_distance": d, "is_success": float(s), "robots_in_contact": c}
-        for i, d, s, c in zip(interacting, distances, success, contact, strict=True)
-    ]
+        {"interacting": np.array(i), "gripper_distance": d, "is_success": float(s), "robots_in_contact": c,
+         "goal_reached": np.array(r)}
+        for i, d, s, c, r in zip(interacting, distances, success, contact, reached, strict=True)
+    ]  # fmt: skip
 
 
 def test_one_arm_episode_is_fully_dominated():
@@ -72,3 +74,12 @@ def test_aggregate_across_runs():
     assert set(CRITERIA) <= set(result)
     with pytest.raises(ValueError, match="at least one run"):
         aggregate([])
+
+
+def test_goals_reached_tells_one_object_placed_from_none():
+    one_of_two = episode_metrics(trace([[True, False]] * 2, reached=[[True, True], [True, False]]))
+    assert one_of_two.goals_reached == 0.5 and not one_of_two.success  # the last step counts, not the best
+    none = episode_metrics(trace([[False, False]] * 2, reached=[[False, False]] * 2))
+    summary = summarize([one_of_two, none])
+    assert summary["goals_reached"] == 0.25 and summary["goals_reached_std"] == 0.25
+    assert aggregate([summary, summarize([one_of_two])])["goals_reached"] == 0.375
