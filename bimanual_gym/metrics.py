@@ -13,7 +13,8 @@
   successful when ``is_success`` holds at its last step). The success rate is reported beside them.
 - Beyond the paper, ``goals_reached``: the share of the task's goal regions at their goals at the episode's last step
   (``info["goal_reached"]``, helper regions such as a door included), which tells a failed episode that placed one
-  object of two from one that placed none. It is reported beside the criteria, not among them.
+  object of two from one that placed none. It is reported beside the criteria, not among them, and is ``None`` for
+  step infos without ``goal_reached`` (the criteria need only the keys above).
 
 :func:`summarize` averages episodes of one model; :func:`aggregate` averages several models' (seeds') summaries, as the
 paper's tables report mean +- std over seeds.
@@ -44,7 +45,7 @@ class EpisodeMetrics:
     contact_rate: float
     finish_step: int | None
     length: int
-    goals_reached: float
+    goals_reached: float | None
 
 
 def episode_metrics(infos: Sequence[dict], conflict_distance: float = DEFAULT_CONFLICT_DISTANCE) -> EpisodeMetrics:
@@ -63,7 +64,7 @@ def episode_metrics(infos: Sequence[dict], conflict_distance: float = DEFAULT_CO
         contact_rate=float(np.mean([bool(info["robots_in_contact"]) for info in infos])),
         finish_step=int(successes[0]) + 1 if len(successes) else None,
         length=len(infos),
-        goals_reached=float(np.mean(infos[-1]["goal_reached"])),
+        goals_reached=float(np.mean(infos[-1]["goal_reached"])) if "goal_reached" in infos[-1] else None,
     )
 
 
@@ -87,7 +88,8 @@ def summarize(episodes: Iterable[EpisodeMetrics]) -> dict[str, float | int]:
     for name in CRITERIA:
         summary[name], summary[f"{name}_std"] = _mean_std(values[name])
     summary["untouched_episodes"] = len(episodes) - len(dominations)
-    summary["goals_reached"], summary["goals_reached_std"] = _mean_std([e.goals_reached for e in episodes])
+    reached = [e.goals_reached for e in episodes if e.goals_reached is not None]
+    summary["goals_reached"], summary["goals_reached_std"] = _mean_std(reached)
     return summary
 
 

@@ -83,3 +83,10 @@ def test_goals_reached_tells_one_object_placed_from_none():
     summary = summarize([one_of_two, none])
     assert summary["goals_reached"] == 0.25 and summary["goals_reached_std"] == 0.25
     assert aggregate([summary, summarize([one_of_two])])["goals_reached"] == 0.375
+    # infos of another source, without the key: the criteria as before, goals reached undefined
+    other = trace([[True, False]] * 2)
+    for info in other:
+        del info["goal_reached"]
+    assert episode_metrics(other).goals_reached is None and np.isnan(
+        summarize([episode_metrics(other)])["goals_reached"]
+    )
