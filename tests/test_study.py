@@ -288,6 +288,10 @@ def test_cli_validate(tmp_path, capsys):
 
     assert main(["validate", str(STUDIES / "smoke.yaml")]) == 0
     assert "valid; 4 runs" in capsys.readouterr().out
+    planned = tmp_path / "planned.yaml"
+    planned.write_text(yaml.safe_dump({**TINY, "planned_tests": PLANNED}))
+    assert main(["validate", str(planned)]) == 0
+    assert "valid; 4 runs (1 tasks x 2 methods x 2 seeds); 1 planned test(s)" in capsys.readouterr().out
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump({**TINY, "methods": {"dair": {"algo": "dair", "embed_dim": 8, "depth": 3}}}))
     assert main(["validate", str(bad)]) == 2

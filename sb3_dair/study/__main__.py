@@ -42,8 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if args.command == "validate":
         runs = study.runs()
+        tests = f"; {len(study.planned_tests)} planned test(s)" if study.planned_tests else ""
         print(f"{args.study}: valid; {len(runs)} runs ({len(study.tasks)} tasks x {len(study.methods)} methods x "
-              f"{len(study.seeds)} seeds)")  # fmt: skip
+              f"{len(study.seeds)} seeds){tests}")  # fmt: skip
         return 0
     if args.command == "run":
         from sb3_dair.study.grid import run_study
