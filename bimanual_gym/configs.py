@@ -11,6 +11,9 @@ and checked with the scripted two-robot controllers (:mod:`bimanual_gym.scripted
 * ``point_push_door_kwargs()``: the door opened in every episode; the scripted pair pushes the disc through in 22/40
   (first success at step 60 on average, 95 at most) within the task's default 100 steps. A lone robot never succeeds
   (``tests/test_cooperation.py``).
+* ``fetch_rearrange_kwargs(1)`` (measured 2026-12-17, fixed before any training run on it): the scripted
+  pick-and-place pair solves 35/40 episodes; first success at step 33 on average, 48 at most, within the 50-step
+  episode.
 
 History: when the geometry was fixed (2026-12-13, before the reliability fixes that keep disc starts clear of the
 points and changed contact settings) the same check gave 40/40 (step 23 on average), 40/40, 21/40, 10/40 and door
@@ -30,6 +33,8 @@ from typing import Any
 POINT_REARRANGE_SCENE: dict[str, Any] = dict(object_radius=0.12, gripper_init_size=0.1, gripper_init_offset=0.12)
 #: episode steps per disc of the CPU-sized Rearrange (paper: 50)
 POINT_REARRANGE_STEPS_PER_OBJECT = 30
+#: episode steps per block of the CPU-sized Fetch Rearrange (the paper's)
+FETCH_REARRANGE_STEPS_PER_OBJECT = 50
 
 
 def point_rearrange_kwargs(n_objects: int = 2) -> dict[str, Any]:
@@ -53,6 +58,17 @@ def point_rearrange_2disc_kwargs() -> dict[str, Any]:
     return point_rearrange_kwargs(2)
 
 
+def fetch_rearrange_kwargs(n_objects: int = 1) -> dict[str, Any]:
+    """``BimanualRearrange-v0`` (two Fetch robots) in the CPU-sized scene of :func:`point_rearrange_kwargs`: blocks
+    and goals in a 12 cm circle on the table, each gripper starting in a 10 cm square centred 12 cm from the table
+    centre on its side, at the default 12 cm above the table; the paper's 50 steps per block; sparse reward, 5 cm
+    success threshold. The smallest Fetch setting of the study (the stretch goal), with one block by default.
+
+    :param n_objects: number of blocks
+    """
+    return dict(point_rearrange_kwargs(n_objects), steps_per_object=FETCH_REARRANGE_STEPS_PER_OBJECT)
+
+
 def point_push_door_kwargs() -> dict[str, Any]:
     """Task (b) of the study: ``BimanualPointPushDoor-v0`` with the informative reward (+1 for the disc at its goal,
     +1 for the door held open), the default geometry and its 100-step episodes. A wall with a spring-loaded sliding
@@ -65,7 +81,10 @@ def point_push_door_kwargs() -> dict[str, Any]:
 CONFIGS: dict[str, tuple[str, Callable[..., dict[str, Any]]]] = {
     "point_rearrange": ("BimanualPointRearrange-v0", point_rearrange_kwargs),
     "point_push_door": ("BimanualPointPushDoor-v0", point_push_door_kwargs),
+    "fetch_rearrange": ("BimanualRearrange-v0", fetch_rearrange_kwargs),
 }
+#: the configurations whose number of objects a study sets (``n_objects``, curriculum, transfer)
+OBJECT_COUNT_CONFIGS = ("point_rearrange", "fetch_rearrange")
 
 
 def config_kwargs(name: str, n_objects: int | None = None) -> tuple[str, dict[str, Any]]:
@@ -79,7 +98,7 @@ def config_kwargs(name: str, n_objects: int | None = None) -> tuple[str, dict[st
     env_id, factory = CONFIGS[name]
     if n_objects is None:
         return env_id, factory()
-    if factory is not point_rearrange_kwargs:
+    if name not in OBJECT_COUNT_CONFIGS:
         raise ValueError(f"task configuration {name!r} has a fixed number of objects; do not give n_objects")
     return env_id, factory(n_objects)
 

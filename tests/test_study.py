@@ -82,6 +82,9 @@ def test_committed_study_files_are_valid():
     assert confirm.methods == {name: sweep.methods[name] for name in ("coef_0", "coef_0_05")}
     assert not set(confirm.seeds) & set(sweep.seeds)
     assert all(getattr(confirm, name) == getattr(sweep, name) for name in (*shared, "tasks"))
+    fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
+    assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
+    assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
 
 
 @pytest.mark.parametrize(
@@ -314,6 +317,13 @@ def test_task_configurations():
         config_kwargs("fetch_everything")
     with pytest.raises(ValueError, match="n_objects must be an int >= 1"):
         point_rearrange_kwargs(0)
+    import gymnasium as gym
+
+    # The Fetch stretch task: the point Rearrange's CPU scene with Fetch robots and the paper's 50 steps per block
+    env_id, kwargs = config_kwargs("fetch_rearrange", 2)
+    assert env_id == "BimanualRearrange-v0" and kwargs["n_objects"] == 2 and kwargs["steps_per_object"] == 50
+    assert kwargs["scene_kwargs"] == point_rearrange_kwargs(2)["scene_kwargs"]
+    assert gym.make(env_id, **kwargs).spec.max_episode_steps == 100
 
 
 def test_a_run_stopped_after_training_is_evaluated_without_training_again(tmp_path, monkeypatch):

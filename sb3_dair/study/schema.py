@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from bimanual_gym.configs import CONFIGS, point_rearrange_kwargs
+from bimanual_gym.configs import CONFIGS, OBJECT_COUNT_CONFIGS
 from bimanual_gym.metrics import CRITERIA
 
 #: algorithms a method may use: ``dair`` (DAIR and Attention: sb3_dair.SAC + DairPolicy), ``sac`` (stock SB3 SAC,
@@ -405,7 +405,7 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
     checker.unknown(block, {"config", "n_objects", "budget", "curriculum", "transfer_n_objects"}, path)
     config = checker.value(block.get("config"), _choice(*CONFIGS), f"{path}.config")
     budget = checker.value(block.get("budget"), _int(1), f"{path}.budget")
-    takes_objects = config is not None and CONFIGS[config][1] is point_rearrange_kwargs
+    takes_objects = config in OBJECT_COUNT_CONFIGS
     n_objects = None
     if "n_objects" in block:
         n_objects = checker.value(block["n_objects"], _int(1), f"{path}.n_objects")
