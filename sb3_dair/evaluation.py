@@ -133,7 +133,7 @@ def load_model(
         raise ValueError(f"model {path} does not fit the env: {mismatch}")
     check_task(data["raw"], env, path, allow_other_task)
     transferred = data["observation_space"] != env.observation_space
-    if transferred and not issubclass(cls, algorithm_class("dair")):
+    if transferred and not ALGORITHMS[data["algo"] or algo].transfers_object_counts:
         raise ValueError(
             f"model {path} does not fit the env: "
             f"{_space_mismatch('observation space', data['observation_space'], env.observation_space)}. "

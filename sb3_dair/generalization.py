@@ -39,7 +39,7 @@ import gymnasium as gym
 import bimanual_gym
 from bimanual_gym.metrics import aggregate
 from sb3_dair.evaluation import evaluate_bimanual, load_model, read_model_data
-from sb3_dair.tools.algorithms import algorithm_class
+from sb3_dair.tools.algorithms import ALGORITHMS
 from sb3_dair.tools.config_files import read_yaml
 from sb3_dair.tools.files import atomic_write_text
 from sb3_dair.tools.options import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
@@ -197,7 +197,7 @@ def evaluate_cell(
     summaries, successes = [], []
     for path in paths:
         data = read_model_data(path)
-        transferable = data["algo"] is not None and issubclass(algorithm_class(data["algo"]), algorithm_class("dair"))
+        transferable = data["algo"] is not None and ALGORITHMS[data["algo"]].transfers_object_counts
         if data["observation_space"] != env.observation_space and not transferable:
             return None
         model, _, _ = load_model(path, env, **load_kwargs)

@@ -12,6 +12,7 @@ import bimanual_gym  # noqa: F401  (registers the envs)
 from bimanual_gym.configs import point_rearrange_kwargs
 from sb3_dair import SAC
 from sb3_dair.common import StackedLinear
+from sb3_dair.evaluation import load_model, read_model_data
 from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
 from sb3_dair.study.methods import build_model
 from sb3_dair.study.schema import METHOD_FIELDS, TRAINING_DEFAULTS, Method
@@ -61,6 +62,12 @@ def test_per_agent_sac_mlp_learns_with_per_agent_temperatures(tmp_path):
     np.testing.assert_allclose(
         model.predict(observation, deterministic=True)[0], loaded.predict(observation, deterministic=True)[0]
     )
+    # evaluate recognises the policy, and refuses another disc count (a fixed-input MLP) with a clear error
+    model_data = read_model_data(tmp_path / "model.zip")
+    assert model_data["algo"] == "per_agent_sac"
+    assert load_model(tmp_path / "model", env)[1] == "per_agent_sac"
+    with pytest.raises(ValueError, match="Only DAIR models run on another object count"):
+        load_model(tmp_path / "model", make_env(n_objects=3))
 
 
 def test_stock_sac_refuses_the_per_agent_policy():

@@ -19,6 +19,8 @@ class Algorithm:
         detected, e.g. ``attention`` is saved as ``dair``)
     :param config_stem: its config files ``zoo_configs/<stem>.yml`` / ``<stem>_cpu.yml`` (``None``: none)
     :param added_to_zoo: :func:`sb3_dair.zoo.register_algos` adds it to rl_zoo3 (the others are rl_zoo3's own)
+    :param transfers_object_counts: its models run on another number of objects than they were trained on (the
+        attention networks; a fixed-input MLP cannot)
     """
 
     name: str
@@ -26,6 +28,7 @@ class Algorithm:
     policy_modules: tuple[str, ...] = ()
     config_stem: str | None = None
     added_to_zoo: bool = False
+    transfers_object_counts: bool = False
 
     def load_class(self) -> type[BaseAlgorithm]:
         module, name = self.target.split(":")
@@ -36,10 +39,11 @@ class Algorithm:
 ALGORITHMS: dict[str, Algorithm] = {
     algorithm.name: algorithm
     for algorithm in (
-        # the per-agent SAC+MLP policy (sb3_dair.mlp) trains with sb3_dair.SAC too
-        Algorithm("dair", "sb3_dair.dair.sac:SAC", ("sb3_dair.dair", "sb3_dair.mlp"), "dair", added_to_zoo=True),
+        Algorithm("dair", "sb3_dair.dair.sac:SAC", ("sb3_dair.dair",), "dair", True, True),
         # the paper's Attention baseline: the DAIR class with dair_coef 0 (its configs set it)
-        Algorithm("attention", "sb3_dair.dair.sac:SAC", (), "attention", added_to_zoo=True),
+        Algorithm("attention", "sb3_dair.dair.sac:SAC", (), "attention", True, True),
+        # per-agent SAC+MLP (sb3_dair.mlp.PerAgentMlpPolicy): sb3_dair.SAC with a fixed-input policy
+        Algorithm("per_agent_sac", "sb3_dair.dair.sac:SAC", ("sb3_dair.mlp",)),
         Algorithm("maddpg", "sb3_dair.maddpg:MADDPG", ("sb3_dair.maddpg",), "maddpg", added_to_zoo=True),
         Algorithm("sac", "stable_baselines3:SAC", ("stable_baselines3.sac",), "sac_mlp"),
         Algorithm("td3", "stable_baselines3:TD3", ("stable_baselines3.td3",)),
