@@ -3,6 +3,7 @@ with the replay buffer, skipped finished runs and failed runs reported."""
 
 import copy
 import csv
+import dataclasses
 import json
 from pathlib import Path
 
@@ -82,6 +83,23 @@ def test_committed_study_files_are_valid():
     assert confirm.methods == {name: sweep.methods[name] for name in ("coef_0", "coef_0_05")}
     assert not set(confirm.seeds) & set(sweep.seeds)
     assert all(getattr(confirm, name) == getattr(sweep, name) for name in (*shared, "tasks"))
+    # step 3 is the grid's task (a), budget and seed 0 with the informative reward, the one change
+    informative = load_study(STUDIES / "search_rearrange_informative.yaml")
+    assert informative.methods == search.methods and informative.seeds == (0,) and 0 in full.seeds
+    assert all(getattr(informative, name) == getattr(full, name) for name in shared)
+    step3, grid = informative.tasks["rearrange_2disc"], full.tasks["rearrange_2disc"]
+    assert dataclasses.replace(step3, reward_type=None) == grid and step3.reward_type == "informative"
+    for n_objects in (1, 2, 3):
+        assert step3.env(n_objects) == (
+            grid.env(n_objects)[0],
+            {**grid.env(n_objects)[1], "reward_type": "informative"},
+        )
+    step3_run, grid_run = informative.runs()[0], next(r for r in full.runs() if r.key == informative.runs()[0].key)
+    assert step3_run.settings() == {
+        **grid_run.settings(),
+        "task": {**grid_run.settings()["task"], "reward_type": "informative"},
+    }
+    assert "reward_type" not in grid_run.settings()["task"]  # runs recorded before the key existed stay valid
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
@@ -101,6 +119,10 @@ def test_committed_study_files_are_valid():
         ({"methods": {"dair": {"algo": "ppo"}}}, "methods.dair.algo: must be one of"),
         ({"methods": {"dair": {"algo": "sac", "embed_dim": 8}}}, "methods.dair: unknown key 'embed_dim'"),
         ({"methods": {"m": {"algo": "maddpg", "other_actions": "mine"}}}, "methods.m.other_actions: must be one of"),
+        (
+            {"tasks": {"rearrange": {**TINY["tasks"]["rearrange"], "reward_type": "shaped"}}},
+            "tasks.rearrange.reward_type: must be one of ['sparse', 'informative', 'dense'], got 'shaped'",
+        ),
         (
             {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "metric": "reward"}}},
             "planned_tests.t.metric: must be",

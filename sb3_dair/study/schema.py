@@ -24,6 +24,7 @@ import yaml
 
 from bimanual_gym.configs import CONFIGS, OBJECT_COUNT_CONFIGS
 from bimanual_gym.metrics import CRITERIA
+from bimanual_gym.rewards import REWARD_TYPES
 
 #: algorithms a method may use: ``dair`` (DAIR and Attention: sb3_dair.SAC + DairPolicy), ``sac`` (stock SB3 SAC,
 #: MultiInputPolicy), ``per_agent_sac`` (sb3_dair.SAC + PerAgentMlpPolicy), ``maddpg`` (sb3_dair.MADDPG)
@@ -182,7 +183,8 @@ class Task:
     """One task: a configuration of :mod:`bimanual_gym.configs`, its budget, curriculum and transfer evaluations.
 
     ``curriculum`` stages apply to the methods whose weights carry across object counts; the others train on the
-    target count for the whole ``budget`` (the stages' steps add up to it).
+    target count for the whole ``budget`` (the stages' steps add up to it). ``reward_type`` replaces the
+    configuration's training reward (``None``: keep it); success, and so every criterion, does not depend on it.
     """
 
     name: str
@@ -191,12 +193,16 @@ class Task:
     budget: int
     curriculum: tuple[Stage, ...]
     transfer_n_objects: tuple[int, ...]
+    reward_type: str | None = None
 
     def env(self, n_objects: int | None = None) -> tuple[str, dict[str, Any]]:
         """Env ID and ``gym.make`` kwargs, with ``n_objects`` objects (default: the task's)."""
         from bimanual_gym.configs import config_kwargs
 
-        return config_kwargs(self.config, n_objects if n_objects is not None else self.n_objects)
+        env_id, kwargs = config_kwargs(self.config, n_objects if n_objects is not None else self.n_objects)
+        if self.reward_type is not None:
+            kwargs = {**kwargs, "reward_type": self.reward_type}
+        return env_id, kwargs
 
     def stages_for(self, method: Method) -> tuple[Stage, ...]:
         """The stages ``method`` trains through: the curriculum, or the whole budget on the target task."""
@@ -268,8 +274,11 @@ class RunSpec:
         """Everything the run's result depends on (JSON-like): stored with its checkpoints and result, so that a
         run is never resumed or skipped under settings that changed since it started."""
         task = dataclasses.asdict(self.task)
+        task_keys = ["config", "n_objects", "budget", "curriculum", "transfer_n_objects"]
+        if self.task.reward_type is not None:  # absent otherwise: runs recorded before the key existed stay valid
+            task_keys.append("reward_type")
         return {
-            "task": {key: task[key] for key in ("config", "n_objects", "budget", "curriculum", "transfer_n_objects")},
+            "task": {key: task[key] for key in task_keys},
             "algo": self.method.algo,
             "method": self.method.settings,
             "training": self.study.training_for(self.method),
@@ -402,8 +411,11 @@ def _parse_planned_test(
 
 
 def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) -> Task | None:
-    checker.unknown(block, {"config", "n_objects", "budget", "curriculum", "transfer_n_objects"}, path)
+    checker.unknown(block, {"config", "n_objects", "budget", "curriculum", "transfer_n_objects", "reward_type"}, path)
     config = checker.value(block.get("config"), _choice(*CONFIGS), f"{path}.config")
+    reward_type = None
+    if "reward_type" in block:
+        reward_type = checker.value(block["reward_type"], _choice(*REWARD_TYPES), f"{path}.reward_type")
     budget = checker.value(block.get("budget"), _int(1), f"{path}.budget")
     takes_objects = config in OBJECT_COUNT_CONFIGS
     n_objects = None
@@ -442,7 +454,7 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
         checker.problems.append(f"{path}.transfer_n_objects: configuration {config!r} has a fixed number of objects")
     if config is None or budget is None:
         return None
-    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer))
+    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer), reward_type)
 
 
 #: blocks that a study which ``extends`` another merges key by key; its other keys replace the other study's
