@@ -1,8 +1,10 @@
-"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,heatmap,attention,video,curves} ...``.
+"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,chance,heatmap,attention,video,curves} ...``.
 
 - ``evaluate MODEL [MODEL ...] --env ID``: deterministic episodes scored with the paper's criteria (success,
   domination, conflict, contact, finish steps), a table on stdout (mean +- std over episodes per model, and over models
   when several are given, e.g. seeds), ``--output`` JSON or CSV.
+- ``chance --env ID [--policy random|zero]``: the same criteria for a policy that learns nothing (seeded uniform
+  random actions, or no motion), on the same episodes: the chance level a model's scores are read against.
 - ``heatmap MODEL --env ID --output PNG [--step K] [--title T]``: a DAIR model's attention at step ``K`` (paper
   Figure 6), or over the whole episode without ``--step``.
 - ``attention MODEL [MODEL ...] --env ID [--episodes K] [--output FILE]``: statistics of the actor's attention over
@@ -34,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from bimanual_gym.metrics import CRITERIA, DEFAULT_CONFLICT_DISTANCE, aggregate, summarize
+from sb3_dair.reference_policies import REFERENCE_POLICIES
 from sb3_dair.tools.algorithms import ALGORITHMS
 from sb3_dair.tools.files import atomic_write_text
 from sb3_dair.tools.options import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
@@ -101,20 +104,51 @@ def write_results(path: Path, result: dict[str, Any]) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from sb3_dair.evaluation import load_model
 
-    if args.output is not None and args.output.suffix.lower() not in (".json", ".csv"):
-        raise ValueError(f"--output must end with .json or .csv, got {args.output.name!r}")
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
-    env = make_env(args.env, env_kwargs)
+    env_kwargs, env = _scoring_env(args)
     loaded = [load_model(path, env, args.algo, **_trust(args)) for path in args.models]  # all checked first
     models = [_evaluate_model(args, env, path, *model) for path, model in zip(args.models, loaded, strict=True)]
     result = _evaluation_result(args, env_kwargs, models)
-    print(f"{args.env} {env_kwargs or ''}: {args.episodes} deterministic episodes per model, seeds from {args.seed}")
-    print(format_table([*models, *([result["aggregate"]] if result["aggregate"] else [])]))
+    _report(args, result, f"{args.episodes} deterministic episodes per model")
+    env.close()
+    return 0
+
+
+def cmd_chance(args: argparse.Namespace) -> int:
+    from sb3_dair.reference_policies import ReferencePolicy
+
+    env_kwargs, env = _scoring_env(args)
+    rows = [
+        _evaluate_model(
+            args, env, f"{args.policy} actions (seed {seed})", ReferencePolicy(env.action_space, args.policy, seed),
+            args.policy, False,
+        )
+        for seed in args.action_seeds
+    ]  # fmt: skip
+    result = {
+        **_evaluation_result(args, env_kwargs, rows, "action seeds"),
+        "policy": args.policy,
+        "action_seeds": args.action_seeds,
+    }
+    _report(args, result, f"{args.episodes} episodes of {args.policy} actions")
+    env.close()
+    return 0
+
+
+def _scoring_env(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
+    """The ``--env-kwargs`` and the env that ``evaluate`` and ``chance`` score on, after checking ``--output``."""
+    if args.output is not None and args.output.suffix.lower() not in (".json", ".csv"):
+        raise ValueError(f"--output must end with .json or .csv, got {args.output.name!r}")
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    return env_kwargs, make_env(args.env, env_kwargs)
+
+
+def _report(args: argparse.Namespace, result: dict[str, Any], episodes: str) -> None:
+    """Print the table of ``result`` (its rows and aggregate) and write ``--output``."""
+    print(f"{args.env} {result['env_kwargs'] or ''}: {episodes}, seeds from {args.seed}")
+    print(format_table([*result["models"], *([result["aggregate"]] if result["aggregate"] else [])]))
     if args.output is not None:
         write_results(args.output, result)
         print(f"wrote {args.output}")
-    env.close()
-    return 0
 
 
 def _evaluate_model(
@@ -137,13 +171,14 @@ def _evaluate_model(
 
 
 def _evaluation_result(
-    args: argparse.Namespace, env_kwargs: dict[str, Any], models: list[dict[str, Any]]
+    args: argparse.Namespace, env_kwargs: dict[str, Any], models: list[dict[str, Any]], unit: str = "models"
 ) -> dict[str, Any]:
-    """What ``--output`` records: the settings, every model's row and, for several models, their aggregate."""
+    """What ``--output`` records: the settings, every model's row and, for several models, their aggregate (labelled
+    ``all (K <unit>)``)."""
     aggregated = None
     if len(models) > 1:
         algos = "/".join(sorted({m["algo"] for m in models}))
-        aggregated = {"model": f"all ({len(models)} models)", "algo": algos, **aggregate(models)}
+        aggregated = {"model": f"all ({len(models)} {unit})", "algo": algos, **aggregate(models)}
     return {
         "env": args.env,
         "env_kwargs": env_kwargs,
@@ -280,6 +315,19 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--output", type=Path, help="results file, .json or .csv")
     evaluate.add_argument("--no-progress", action="store_true", help="no progress bar")
     evaluate.set_defaults(func=cmd_evaluate)
+
+    chance = commands.add_parser("chance", help="the criteria of random or zero actions: a task's chance level")
+    chance.add_argument("--policy", choices=REFERENCE_POLICIES, default="random", help="uniform random or zero actions")
+    chance.add_argument("--action-seeds", type=non_negative_int, nargs="+", default=[0], metavar="SEED",
+                        help="seeds of the random actions, one row each (several: also their aggregate)")  # fmt: skip
+    chance.add_argument("--env", required=True, help="env id, e.g. BimanualRearrange-v0")
+    chance.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="e.g. n_objects=3")
+    chance.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k: seed + k)")
+    chance.add_argument("--episodes", type=positive_int, default=50)
+    chance.add_argument("--conflict-distance", type=positive_float, default=DEFAULT_CONFLICT_DISTANCE, metavar="M")
+    chance.add_argument("--output", type=Path, help="results file, .json or .csv")
+    chance.add_argument("--no-progress", action="store_true", help="no progress bar")
+    chance.set_defaults(func=cmd_chance)
 
     heatmap = commands.add_parser("heatmap", help="attention heatmap of a DAIR model (paper Figure 6)")
     _add_model_args(heatmap)

@@ -104,3 +104,35 @@ def test_num_threads_flag_and_its_deprecated_alias(tiny_models, capsys):
         assert main(["--threads", "1", "evaluate", *args]) == 0
     assert main(["--num-threads", "0", "evaluate", *args]) == 2
     assert "--num-threads must be >= 1" in capsys.readouterr().err
+
+
+def test_chance_level_of_random_and_zero_actions(tmp_path, capsys):
+    """``chance`` scores a policy that learns nothing on the same seeded episodes as ``evaluate``: reproducible per
+    action seed, and the zero action never moves a disc."""
+    outputs = []
+    for name, policy, action_seeds in (("a", "random", ["3", "4"]), ("b", "random", ["3"]), ("zero", "zero", ["0"])):
+        outputs.append(tmp_path / f"{name}.json")
+        args = ["chance", "--policy", policy, "--action-seeds", *action_seeds, *ENV_ARGS, "--episodes", "3"]
+        assert main([*args, "--seed", "7", "--output", str(outputs[-1]), "--no-progress"]) == 0
+    first, again, zero = (json.loads(path.read_text()) for path in outputs)
+    assert (
+        "random actions (seed 3)" in capsys.readouterr().out and first["aggregate"]["model"] == "all (2 action seeds)"
+    )
+    assert first["models"][0] == again["models"][0] and first["policy"] == "random" and first["seed"] == 7
+    assert first["aggregate"]["runs"] == 2 and again["aggregate"] is None  # two action seeds: also their aggregate
+    assert zero["models"][0]["untouched_episodes"] == 3 and zero["models"][0]["success_rate"] == 0.0
+    assert main(["chance", *ENV_ARGS, "--output", str(tmp_path / "table.md")]) == 2
+    assert "--output must end with .json or .csv" in capsys.readouterr().err
+
+
+def test_reference_policy_refuses_what_it_cannot_act_in():
+    from sb3_dair.reference_policies import ReferencePolicy
+
+    with pytest.raises(ValueError, match="kind must be one of"):
+        ReferencePolicy(gym.spaces.Box(-1, 1, (2,)), "greedy")
+    with pytest.raises(ValueError, match="action_space must be a bounded Box"):
+        ReferencePolicy(gym.spaces.Discrete(3))
+    with pytest.raises(ValueError, match="the zero action is outside"):
+        ReferencePolicy(gym.spaces.Box(1, 2, (2,)), "zero")
+    policy = ReferencePolicy(gym.spaces.Box(-1, 1, (4,)), "random", seed=0)
+    assert all(policy.action_space.contains(policy.predict(None)[0]) for _ in range(20))

@@ -15,7 +15,14 @@ from sb3_dair.study.report import collect, markdown_tables, summary_csv
 from sb3_dair.study.schema import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
-STUDIES = ["confirm_dair_coef", "cpu_repro", "search_rearrange", "search_rearrange_utd", "sweep_dair_coef"]
+STUDIES = [
+    "confirm_dair_coef",
+    "cpu_repro",
+    "fetch_stretch",
+    "search_rearrange",
+    "search_rearrange_utd",
+    "sweep_dair_coef",
+]
 
 
 def finished_runs(name: str) -> list[Path]:

@@ -86,7 +86,14 @@ LAYERS = (
     ("sb3_dair.tools", "sb3_dair.validation"),
     ("sb3_dair.common",),
     ("sb3_dair.dair", "sb3_dair.maddpg", "sb3_dair.mlp"),
-    ("sb3_dair", "sb3_dair.callbacks", "sb3_dair.evaluation", "sb3_dair.attention_stats", "sb3_dair.plots"),
+    (
+        "sb3_dair",
+        "sb3_dair.callbacks",
+        "sb3_dair.evaluation",
+        "sb3_dair.reference_policies",
+        "sb3_dair.attention_stats",
+        "sb3_dair.plots",
+    ),
     ("sb3_dair.zoo",),
     PROGRAMS,
     ("sb3_dair.__main__",),  # python -m sb3_dair: the cli
