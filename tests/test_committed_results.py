@@ -20,6 +20,7 @@ STUDIES = [
     "cpu_repro",
     "fetch_stretch",
     "search_rearrange",
+    "search_rearrange_informative",
     "search_rearrange_utd",
     "sweep_dair_coef",
 ]
