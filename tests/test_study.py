@@ -100,6 +100,11 @@ def test_committed_study_files_are_valid():
         "task": {**grid_run.settings()["task"], "reward_type": "informative"},
     }
     assert "reward_type" not in grid_run.settings()["task"]  # runs recorded before the key existed stay valid
+    split = load_study(STUDIES / "search_rearrange_split.yaml")  # step 4: the grid's task with another split only
+    assert split.methods == search.methods and split.seeds == (0,)
+    assert all(getattr(split, name) == getattr(full, name) for name in shared)
+    assert dataclasses.replace(split.tasks["rearrange_2disc"], curriculum=grid.curriculum) == grid
+    assert [stage.steps for stage in split.tasks["rearrange_2disc"].curriculum] == [100_000, 50_000]
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
