@@ -296,11 +296,16 @@ def _add_model_args(parser: argparse.ArgumentParser, several: bool = False) -> N
         parser.add_argument("models", nargs="+", metavar="MODEL", help="saved model zips (e.g. one per seed)")
     else:
         parser.add_argument("model", metavar="MODEL", help="saved model zip")
+    _add_env_args(parser)
+    parser.add_argument("--algo", default="auto", choices=["auto", *ALGORITHMS], help="default: read from the zip")
+    add_trust_args(parser)
+
+
+def _add_env_args(parser: argparse.ArgumentParser) -> None:
+    """The env the episodes run on, and the seed of the first one."""
     parser.add_argument("--env", required=True, help="env id, e.g. BimanualRearrange-v0")
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="e.g. n_objects=3")
-    parser.add_argument("--algo", default="auto", choices=["auto", *ALGORITHMS], help="default: read from the zip")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k: seed + k)")
-    add_trust_args(parser)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -320,9 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     chance.add_argument("--policy", choices=REFERENCE_POLICIES, default="random", help="uniform random or zero actions")
     chance.add_argument("--action-seeds", type=non_negative_int, nargs="+", default=[0], metavar="SEED",
                         help="seeds of the random actions, one row each (several: also their aggregate)")  # fmt: skip
-    chance.add_argument("--env", required=True, help="env id, e.g. BimanualRearrange-v0")
-    chance.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="e.g. n_objects=3")
-    chance.add_argument("--seed", type=int, default=0, help="seed of the first episode (episode k: seed + k)")
+    _add_env_args(chance)
     chance.add_argument("--episodes", type=positive_int, default=50)
     chance.add_argument("--conflict-distance", type=positive_float, default=DEFAULT_CONFLICT_DISTANCE, metavar="M")
     chance.add_argument("--output", type=Path, help="results file, .json or .csv")

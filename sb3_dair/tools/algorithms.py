@@ -39,9 +39,13 @@ class Algorithm:
 ALGORITHMS: dict[str, Algorithm] = {
     algorithm.name: algorithm
     for algorithm in (
-        Algorithm("dair", "sb3_dair.dair.sac:SAC", ("sb3_dair.dair",), "dair", True, True),
+        Algorithm(
+            "dair", "sb3_dair.dair.sac:SAC", ("sb3_dair.dair",), "dair", added_to_zoo=True, transfers_object_counts=True
+        ),
         # the paper's Attention baseline: the DAIR class with dair_coef 0 (its configs set it)
-        Algorithm("attention", "sb3_dair.dair.sac:SAC", (), "attention", True, True),
+        Algorithm(
+            "attention", "sb3_dair.dair.sac:SAC", (), "attention", added_to_zoo=True, transfers_object_counts=True
+        ),
         # per-agent SAC+MLP (sb3_dair.mlp.PerAgentMlpPolicy): sb3_dair.SAC with a fixed-input policy
         Algorithm("per_agent_sac", "sb3_dair.dair.sac:SAC", ("sb3_dair.mlp",)),
         Algorithm("maddpg", "sb3_dair.maddpg:MADDPG", ("sb3_dair.maddpg",), "maddpg", added_to_zoo=True),
