@@ -105,6 +105,13 @@ def test_committed_study_files_are_valid():
     assert all(getattr(split, name) == getattr(full, name) for name in shared)
     assert dataclasses.replace(split.tasks["rearrange_2disc"], curriculum=grid.curriculum) == grid
     assert [stage.steps for stage in split.tasks["rearrange_2disc"].curriculum] == [100_000, 50_000]
+    rates = load_study(STUDIES / "search_rearrange_lr.yaml")  # step 5: the grid's task with each method's rate only
+    assert rates.tasks == {"rearrange_2disc": grid} and rates.seeds == (0,)
+    assert all(getattr(rates, name) == getattr(full, name) for name in shared)
+    for name, method in rates.methods.items():
+        base = search.methods[name.split("_lr")[0]]
+        assert dataclasses.replace(method, name=base.name, training={}) == base
+        assert method.training == {"learning_rate": float(name.split("_lr")[1])} != {"learning_rate": 1e-3}
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
