@@ -21,6 +21,7 @@ STUDIES = [
     "fetch_stretch",
     "search_rearrange",
     "search_rearrange_informative",
+    "search_rearrange_lr",
     "search_rearrange_split",
     "search_rearrange_utd",
     "sweep_dair_coef",
