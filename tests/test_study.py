@@ -112,6 +112,11 @@ def test_committed_study_files_are_valid():
         base = search.methods[name.split("_lr")[0]]
         assert dataclasses.replace(method, name=base.name, training={}) == base
         assert method.training == {"learning_rate": float(name.split("_lr")[1])} != {"learning_rate": 1e-3}
+    extra = load_study(STUDIES / "cpu_repro_extra_seeds.yaml")  # the grid's DAIR and Attention runs on new seeds
+    assert not set(extra.seeds) & set(full.seeds) and extra.tasks == {"rearrange_2disc": grid}
+    for run in extra.runs():
+        grid_run = next(r for r in full.runs() if (r.task.name, r.method.name) == (run.task.name, run.method.name))
+        assert run.settings() == {**grid_run.settings(), "seed": run.seed}
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
