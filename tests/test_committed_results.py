@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 STUDIES = [
     "confirm_dair_coef",
     "cpu_repro",
+    "cpu_repro_extra_seeds",
     "fetch_stretch",
     "search_rearrange",
     "search_rearrange_informative",
