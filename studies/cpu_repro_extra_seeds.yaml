@@ -9,7 +9,7 @@
 #
 name: cpu_repro_extra_seeds
 output_dir: results/cpu_repro_extra_seeds
-seeds: [3]
+seeds: [3, 4]
 # Training, resources, evaluation, input scale and checkpoints: the grid's.
 extends: cpu_repro.yaml
 
