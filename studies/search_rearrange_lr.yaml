@@ -1,6 +1,7 @@
 # Preset search, step 5 (docs/results.md, "Preset search"): the grid's task (a), budget (150k: 50k on one disc, then
 # 100k on two), curriculum and seed 0, with one change, the learning rate: 3e-4 and 3e-3 on either side of the grid's
-# 1e-3 (the paper trains with 1e-4). It is the one lever of session 11's list that steps 1-4 left untried. The grid's
+# 1e-3 (the paper trains with 1e-4). It is the one lever named after step 1
+# (docs/results.md) that steps 2-4 left untried. The grid's
 # seed-0 DAIR and Attention runs (1e-3) are the comparison. DAIR and Attention get the same settings at each rate;
 # everything else is step 1's (`extends` below), with the sparse reward. The four runs go two at a time, the two
 # methods of one rate side by side.
