@@ -65,3 +65,19 @@ def test_only_the_planned_seeds_count():
     two_seeds = PlannedTest("t", "task", "success_rate", "dair", "attention", (2, 3), 0.05)
     result = run_planned_test(two_seeds, rows([0.1, 0.1, 0.9, 0.9], [0.9, 0.9, 0.5, 0.5]))
     assert result.status == "decided" and result.greater_values == (0.9, 0.9) and result.p_value == pytest.approx(1 / 6)
+
+
+def test_a_test_after_transfer_reads_the_transfer_evaluation():
+    one_disc = PlannedTest("t", "task", "success_rate", "dair", "attention", (0, 1, 2, 3), 0.05, evaluated_on=1)
+    runs = rows([0.0] * 4, [0.5] * 4)  # on the trained task Attention is ahead ...
+    for row, value in zip(runs, [0.9, 0.92, 0.94, 0.96, 0.5, 0.6, 0.7, 0.8], strict=True):
+        row["transfer"] = {"1": {"success_rate": value}}  # ... on one object DAIR is
+    result = run_planned_test(one_disc, runs)
+    assert result.status == "decided" and result.shown and result.greater_values == (0.9, 0.92, 0.94, 0.96)
+
+    del runs[0]["transfer"]["1"]
+    undefined = run_planned_test(one_disc, runs)
+    assert (
+        undefined.status == "undecided"
+        and undefined.reason == "dair seed 0 has no success_rate evaluated on 1 object(s)"
+    )

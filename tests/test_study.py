@@ -5,6 +5,7 @@ import copy
 import csv
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 import mujoco
@@ -117,6 +118,13 @@ def test_committed_study_files_are_valid():
     for run in extra.runs():
         grid_run = next(r for r in full.runs() if (r.task.name, r.method.name) == (run.task.name, run.method.name))
         assert run.settings() == {**grid_run.settings(), "seed": run.seed}
+    (one_disc,) = extra.planned_tests  # fixed before seeds 4-7 ran: on their runs only, after transfer to one disc
+    assert (one_disc.greater, one_disc.than, one_disc.evaluated_on, one_disc.seeds) == (
+        "dair",
+        "attention",
+        1,
+        (4, 5, 6, 7),
+    )
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
@@ -164,10 +172,18 @@ def test_committed_study_files_are_valid():
             {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "level": 0}}},
             "planned_tests.t.level: must be a number > 0",
         ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "evaluated_on": 4}}},
+            "planned_tests.t.evaluated_on: must be one of task 'rearrange''s transfer_n_objects [1, 3], got 4",
+        ),
+        (
+            {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "evaluated_on": 1}}},
+            "planned_tests.t.evaluated_on: method(s) ['sac_mlp'] cannot be evaluated on another object count",
+        ),
     ],
 )
 def test_invalid_study_files_are_refused_with_the_path_of_the_problem(change, message):
-    with pytest.raises(StudyError, match=message.replace("(", r"\(").replace("[", r"\[")):
+    with pytest.raises(StudyError, match=re.escape(message)):
         tiny(**change)
 
 

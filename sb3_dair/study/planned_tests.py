@@ -1,10 +1,11 @@
 """The study's planned tests: comparisons fixed in the study file before its runs, tested on the runs' final results.
 
-Each test asks whether one criterion of one method lies above that of another on one task, with the run as the unit:
-the exact one-sided Mann-Whitney U test. Its p-value counts, over every way of splitting the pooled runs into two
-groups of the planned sizes, how often U reaches the observed value (``scipy.stats.permutation_test``, which stays
-exact when runs tie). A test is decided only on all of its planned runs: while some are still running it waits, and a
-failed run, or one where the criterion is undefined, leaves it undecided instead of being dropped from it.
+Each test asks whether one criterion of one method lies above that of another on one task (or, after transfer, on
+another object count), with the run as the unit: the exact one-sided Mann-Whitney U test. Its p-value counts, over
+every way of splitting the pooled runs into two groups of the planned sizes, how often U reaches the observed value
+(``scipy.stats.permutation_test``, which stays exact when runs tie). A test is decided only on all of its planned
+runs: while some are still running it waits, and a failed run, or one where the criterion is undefined, leaves it
+undecided instead of being dropped from it.
 """
 
 from __future__ import annotations
@@ -66,12 +67,13 @@ def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTe
         row = by_run[(method, seed)]
         if row["status"] in ("failed", "stale"):
             return PlannedTestResult(**base, status="undecided", reason=f"{method} seed {seed} is {row['status']}")
-        if row["status"] == "finished" and not _defined(row["final"][test.metric]):
-            reason = f"{method} seed {seed} has no {test.metric}"
+        if row["status"] == "finished" and not _defined(_criterion(test, row)):
+            where = "" if test.evaluated_on is None else f" evaluated on {test.evaluated_on} object(s)"
+            reason = f"{method} seed {seed} has no {test.metric}{where}"
             return PlannedTestResult(**base, status="undecided", reason=reason)
     if finished < len(planned):
         return PlannedTestResult(**base, status="waiting")
-    greater, than = ([float(by_run[(method, seed)]["final"][test.metric]) for seed in test.seeds]
+    greater, than = ([float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds]
                      for method in (test.greater, test.than))  # fmt: skip
     u_statistic, p_value, smallest_p = mann_whitney_greater(greater, than)
     return PlannedTestResult(**base, status="decided", greater_values=tuple(greater), than_values=tuple(than),
@@ -80,6 +82,13 @@ def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTe
 
 def run_planned_tests(study: Study, rows: list[dict[str, Any]]) -> list[PlannedTestResult]:
     return [run_planned_test(test, rows) for test in study.planned_tests]
+
+
+def _criterion(test: PlannedTest, row: dict[str, Any]) -> Any:
+    """The run's value of the test's criterion: on the task it trained for, or after transfer to ``evaluated_on``."""
+    if test.evaluated_on is None:
+        return row["final"][test.metric]
+    return row.get("transfer", {}).get(str(test.evaluated_on), {}).get(test.metric)
 
 
 def _defined(value: Any) -> bool:

@@ -149,7 +149,8 @@ def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:
             )
         else:
             outcome = "waiting for its runs" if result.status == "waiting" else f"undecided: {result.reason}"
-        row = [f"`{test.name}`", test.task, f"{LABELS[test.metric]}: {test.greater} > {test.than}", _listed(test.seeds),
+        task = test.task if test.evaluated_on is None else f"{test.task}, evaluated on {test.evaluated_on} object(s)"
+        row = [f"`{test.name}`", task, f"{LABELS[test.metric]}: {test.greater} > {test.than}", _listed(test.seeds),
                f"{result.finished}/{result.planned}", *numbers, f"{test.level:g}", outcome]  # fmt: skip
         lines.append("| " + " | ".join(row) + " |")
     lines.append("")

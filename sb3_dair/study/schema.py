@@ -214,7 +214,9 @@ class Task:
 @dataclasses.dataclass(frozen=True)
 class PlannedTest:
     """A comparison fixed in the study file before its runs: is ``metric`` of method ``greater`` above that of method
-    ``than`` on ``task``, over the runs of ``seeds``, at ``level``? (:mod:`sb3_dair.study.planned_tests` tests it.)"""
+    ``than`` on ``task``, over the runs of ``seeds``, at ``level``? (:mod:`sb3_dair.study.planned_tests` tests it.)
+    With ``evaluated_on``, the metric is that of the final models evaluated with that many objects (one of the task's
+    ``transfer_n_objects``); without it, on the task they were trained for."""
 
     name: str
     task: str
@@ -223,6 +225,7 @@ class PlannedTest:
     than: str
     seeds: tuple[int, ...]
     level: float
+    evaluated_on: int | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -378,7 +381,9 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     # names as declared, so that a method or task with problems of its own is not reported again here
     declared = {key: list(top[key]) if isinstance(top.get(key), dict) else [] for key in ("methods", "tasks")}
     planned_tests = tuple(
-        _parse_planned_test(checker, test_name, checker.mapping(raw, f"planned_tests.{test_name}"), declared, seeds)
+        _parse_planned_test(
+            checker, test_name, checker.mapping(raw, f"planned_tests.{test_name}"), declared, seeds, tasks, methods
+        )
         for test_name, raw in checker.mapping(top.get("planned_tests"), "planned_tests").items()
     )
 
@@ -389,11 +394,17 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
 
 
 def _parse_planned_test(
-    checker: _Checker, name: str, block: dict[str, Any], declared: dict[str, list[str]], seeds: list[int]
+    checker: _Checker,
+    name: str,
+    block: dict[str, Any],
+    declared: dict[str, list[str]],
+    seeds: list[int],
+    tasks: dict[str, Task],
+    methods: dict[str, Method],
 ) -> PlannedTest:
     path = f"planned_tests.{name}"
     checker.value(name, _name, path)
-    checker.unknown(block, {"task", "metric", "greater", "than", "seeds", "level"}, path)
+    checker.unknown(block, {"task", "metric", "greater", "than", "seeds", "level", "evaluated_on"}, path)
     for key in ("task", "metric", "greater", "than"):
         if key not in block:
             checker.problems.append(f"{path}: missing required key {key!r}")
@@ -407,7 +418,19 @@ def _parse_planned_test(
     if set(test_seeds) - set(seeds) or len(set(test_seeds)) != len(test_seeds):
         checker.problems.append(f"{path}.seeds: must be distinct seeds of the study ({seeds}), got {test_seeds}")
     level = checker.value(block.get("level", 0.05), _float(0, 1, open_min=True), f"{path}.level")
-    return PlannedTest(name, task, metric, greater, than, tuple(test_seeds), level)
+    evaluated_on = None
+    if "evaluated_on" in block and task in tasks:
+        counts = list(tasks[task].transfer_n_objects)
+        evaluated_on = checker.value(block["evaluated_on"], _int(1), f"{path}.evaluated_on")
+        if evaluated_on is not None and evaluated_on not in counts:
+            checker.problems.append(f"{path}.evaluated_on: must be one of task {task!r}'s transfer_n_objects "
+                                    f"{counts}, got {evaluated_on!r}")  # fmt: skip
+            evaluated_on = None
+        untransferable = [key for key in (greater, than) if key in methods and not methods[key].transferable]
+        if untransferable:
+            checker.problems.append(f"{path}.evaluated_on: method(s) {untransferable} cannot be evaluated on another "
+                                    "object count (their networks are sized for the task's)")  # fmt: skip
+    return PlannedTest(name, task, metric, greater, than, tuple(test_seeds), level, evaluated_on)
 
 
 def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) -> Task | None:
