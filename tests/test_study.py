@@ -354,6 +354,10 @@ def test_cli_validate(tmp_path, capsys):
     bad.write_text(yaml.safe_dump({**TINY, "methods": {"dair": {"algo": "dair", "embed_dim": 8, "depth": 3}}}))
     assert main(["validate", str(bad)]) == 2
     assert "methods.dair: unknown key 'depth'" in capsys.readouterr().err
+    # a seed the study does not have is refused before any model is built or Ray started
+    assert main(["run", str(planned), "--out", str(tmp_path / "out"), "--seeds", "7"]) == 2
+    assert "seeds: [7] are not seeds of study 'tiny' (its seeds: [0, 1])" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_task_configurations():
@@ -442,3 +446,8 @@ def test_pending_runs_go_seed_by_seed_and_skip_finished_ones(tmp_path):
         (0, "rearrange", "sac_mlp"), (0, "door", "dair"), (0, "door", "sac_mlp"),
         (1, "rearrange", "dair"), (1, "rearrange", "sac_mlp"), (1, "door", "dair"), (1, "door", "sac_mlp"),
     ]  # fmt: skip
+    # a part of the grid, for a machine or session with time for only that much
+    only_seed_1 = [(run.seed, run.task.name, run.method.name) for run in pending_runs(study, tmp_path, seeds=[1])]
+    assert only_seed_1 == order[3:]
+    with pytest.raises(StudyError, match=re.escape("seeds: [2, 5] are not seeds of study 'tiny' (its seeds: [0, 1])")):
+        pending_runs(study, tmp_path, seeds=[0, 2, 5])

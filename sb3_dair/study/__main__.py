@@ -1,7 +1,7 @@
 """Run, check or report a study.
 
 python -m sb3_dair.study validate studies/cpu_repro.yaml
-python -m sb3_dair.study run studies/cpu_repro.yaml [--out DIR] [--address ray://HEAD:10001]
+python -m sb3_dair.study run studies/cpu_repro.yaml [--out DIR] [--address ray://HEAD:10001] [--seeds 3 4]
 python -m sb3_dair.study report studies/cpu_repro.yaml [--out DIR]
 
 ``run`` validates the file and builds every (task, method) model once before any training starts, skips finished
@@ -32,6 +32,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if name == "run":
             command.add_argument("--address", default=None, help="Ray address (default: RAY_ADDRESS, else local)")
             command.add_argument("--no-report", action="store_true", help="do not write the report afterwards")
+            command.add_argument("--seeds", type=int, nargs="+", default=None,
+                                 help="run only these of the study's seeds (default: all)")  # fmt: skip
     args = parser.parse_args(argv)
     try:
         study = load_study(args.study)
@@ -50,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from sb3_dair.study.grid import run_study
 
         try:
-            results = run_study(study, args.out, args.address)
+            results = run_study(study, args.out, args.address, args.seeds)
         except StudyError as error:
             print(error, file=sys.stderr)
             return 2

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from sb3_dair.study.methods import check_study
 from sb3_dair.study.run import RESULT_FILE, execute_run_safely, is_finished
-from sb3_dair.study.schema import RunSpec, Study
+from sb3_dair.study.schema import RunSpec, Study, StudyError
 
 # Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
 # "repeated Nx across cluster".
@@ -41,34 +42,47 @@ def init_ray(study: Study, address: str | None = None) -> bool:
     return True
 
 
-def pending_runs(study: Study, output_dir: str | Path) -> list[RunSpec]:
-    """The unfinished runs of ``study`` in the order they are submitted: seed by seed and, within a seed, task by task
-    (every method of a task before the next task), so that a grid stopped halfway has comparable methods on every
-    task. Ray starts tasks in about the order they are submitted."""
-    tasks, seeds = list(study.tasks), list(study.seeds)
+def pending_runs(study: Study, output_dir: str | Path, seeds: Sequence[int] | None = None) -> list[RunSpec]:
+    """The unfinished runs of ``study`` (of ``seeds`` only, if given) in the order they are submitted: seed by seed
+    and, within a seed, task by task (every method of a task before the next task), so that a grid stopped halfway
+    has comparable methods on every task. Ray starts tasks in about the order they are submitted.
+
+    :raises StudyError: if ``seeds`` names a seed the study does not have
+    """
+    order = list(study.seeds)
+    unknown = sorted(set(seeds or ()) - set(order))
+    if unknown:
+        raise StudyError(f"seeds: {unknown} are not seeds of study {study.name!r} (its seeds: {order})")
+    chosen = set(seeds) if seeds else set(order)
+    tasks = list(study.tasks)
     return sorted(
-        (run for run in study.runs() if not is_finished(run, Path(output_dir))),
-        key=lambda run: (seeds.index(run.seed), tasks.index(run.task.name)),
+        (run for run in study.runs() if run.seed in chosen and not is_finished(run, Path(output_dir))),
+        key=lambda run: (order.index(run.seed), tasks.index(run.task.name)),
     )
 
 
-def run_study(study: Study, output_dir: str | Path | None = None, address: str | None = None) -> list[dict[str, Any]]:
+def run_study(
+    study: Study, output_dir: str | Path | None = None, address: str | None = None, seeds: Sequence[int] | None = None
+) -> list[dict[str, Any]]:
     """Run every unfinished run of ``study`` on Ray and return all runs' results (finished or failed), grid order.
 
     :param study: a validated study
     :param output_dir: output folder (default: the study's ``output_dir``)
     :param address: Ray cluster address (``ray://host:10001`` or ``auto``); default ``RAY_ADDRESS``, else local
+    :param seeds: run only these seeds of the study (default: all), e.g. to share a grid out over machines or
+        sessions that each have time for part of it; the result list then holds only their runs
     """
     import json
 
     import ray
 
     output = Path(output_dir or study.output_dir)
+    pending = pending_runs(study, output, seeds)
     check_study(study)  # a setting no model accepts fails here, before any run starts
-    runs = study.runs()
-    pending = pending_runs(study, output)
-    print(f"[study {study.name}] {len(runs)} runs, {len(runs) - len(pending)} finished before, {len(pending)} to run "
-          f"-> {output}", flush=True)  # fmt: skip
+    runs = [run for run in study.runs() if not seeds or run.seed in seeds]
+    chosen = f" of seed(s) {', '.join(map(str, sorted(set(seeds))))}" if seeds else ""
+    print(f"[study {study.name}] {len(runs)} runs{chosen}, {len(runs) - len(pending)} finished before, {len(pending)} "
+          f"to run -> {output}", flush=True)  # fmt: skip
     results: dict[str, dict[str, Any]] = {}
     if pending:
         started_ray = init_ray(study, address)
