@@ -4,7 +4,6 @@
 # (a) only, with every setting of `cpu_repro.yaml` (`extends` below), on seeds after the grid's 0-2. A run's recorded
 # settings hold only its own seed, so seeds can be appended here as machine time allows; the finished ones stay valid.
 #
-#
 # With seed 3, DAIR was ahead after transfer to one disc on all four seeds 0-3 (docs/results.md, "A fourth seed"), a
 # lead noticed, not planned. It is tested here on fresh seeds. Fixed on 2026-12-18, before any run of seeds 4-7 had
 # been evaluated on one disc (seed 4 was then training; the transfer evaluation runs only when a run finishes):

@@ -19,6 +19,7 @@ from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run
 from sb3_dair.study.checkpoint import read_checkpoint
 from sb3_dair.study.grid import pending_runs
 from sb3_dair.study.run import _comparable, execute_run_safely
+from sb3_dair.study.schema import PlannedTest
 from sb3_dair.tools.model_files import read_raw_data
 from sb3_dair.tools.task_record import TASK_KEY
 
@@ -119,12 +120,8 @@ def test_committed_study_files_are_valid():
         grid_run = next(r for r in full.runs() if (r.task.name, r.method.name) == (run.task.name, run.method.name))
         assert run.settings() == {**grid_run.settings(), "seed": run.seed}
     (one_disc,) = extra.planned_tests  # fixed before seeds 4-7 ran: on their runs only, after transfer to one disc
-    assert (one_disc.greater, one_disc.than, one_disc.evaluated_on, one_disc.seeds) == (
-        "dair",
-        "attention",
-        1,
-        (4, 5, 6, 7),
-    )
+    assert one_disc == PlannedTest("one_disc_transfer", "rearrange_2disc", "success_rate", "dair", "attention",
+                                   (4, 5, 6, 7), 0.05, evaluated_on=1)  # fmt: skip
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
