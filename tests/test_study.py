@@ -122,6 +122,18 @@ def test_committed_study_files_are_valid():
     (one_disc,) = extra.planned_tests  # fixed before seeds 4-7 ran: on their runs only, after transfer to one disc
     assert one_disc == PlannedTest("one_disc_transfer", "rearrange_2disc", "success_rate", "dair", "attention",
                                    (4, 5, 6, 7), 0.05, evaluated_on=1)  # fmt: skip
+    door = load_study(STUDIES / "search_door_sparse.yaml")  # step 6: the grid's task (b) with the sparse reward only
+    assert door.methods == search.methods and door.seeds == (0,)
+    assert all(getattr(door, name) == getattr(full, name) for name in shared)
+    step6, grid_door = door.tasks["push_door"], full.tasks["push_door"]
+    assert dataclasses.replace(step6, reward_type=None) == grid_door
+    assert grid_door.env() == ("BimanualPointPushDoor-v0", {"reward_type": "informative"})
+    assert step6.env() == ("BimanualPointPushDoor-v0", {"reward_type": "sparse"})
+    door_run, grid_door_run = door.runs()[0], next(r for r in full.runs() if r.key == door.runs()[0].key)
+    assert door_run.settings() == {
+        **grid_door_run.settings(),
+        "task": {**grid_door_run.settings()["task"], "reward_type": "sparse"},
+    }
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
