@@ -3,14 +3,17 @@
 Each test asks whether one criterion of one method lies above that of another on one task (or, after transfer, on
 another object count), with the run as the unit: the exact one-sided Mann-Whitney U test. Its p-value counts, over
 every way of splitting the pooled runs into two groups of the planned sizes, how often U reaches the observed value
-(``scipy.stats.permutation_test``, which stays exact when runs tie). A test is decided only on all of its planned
-runs: while some are still running it waits, and a failed run, or one where the criterion is undefined, leaves it
-undecided instead of being dropped from it.
+(from the runs' midranks, so it stays exact when runs tie). A test is decided only on all of its planned runs: while
+some are still running it waits, and a failed run, or one where the criterion is undefined, leaves it undecided
+instead of being dropped from it. A waiting test also says the smallest p-value its unfinished runs could still give,
+over every way their results could fall among the finished ones (ties included), so that a test that can no longer
+be shown is seen to be so before its last runs finish; it is still decided only on all of them.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from typing import Any
 
@@ -33,6 +36,8 @@ class PlannedTestResult:
     u_statistic: float | None = None
     p_value: float | None = None
     smallest_p: float | None = None
+    #: waiting tests: the smallest p-value any results of the unfinished runs could give (``None``: too many to try)
+    best_reachable_p: float | None = None
     reason: str = ""
 
     @property
@@ -40,21 +45,76 @@ class PlannedTestResult:
         """Whether the test is decided in favour of ``greater`` at its level."""
         return self.status == "decided" and self.p_value is not None and self.p_value <= self.test.level
 
+    @property
+    def can_still_be_shown(self) -> bool | None:
+        """For a waiting test: whether some results of its unfinished runs would show it (``None``: not known)."""
+        if self.status != "waiting" or self.best_reachable_p is None:
+            return None
+        return self.best_reachable_p <= self.test.level
+
+
+#: most (completions x splits) rank sums :func:`best_reachable_p` enumerates before it gives up
+MAX_ENUMERATED = 20_000_000
+#: rank sums :func:`best_reachable_p` holds in memory at once
+CHUNK_RANK_SUMS = 200_000
+
 
 def mann_whitney_greater(greater: list[float], than: list[float]) -> tuple[float, float, float]:
     """U of ``greater`` against ``than`` (ties count one half), its exact one-sided p-value and the smallest p-value
     the group sizes allow (one over the number of splits)."""
+    values = np.asarray([*greater, *than], dtype=float)[None]
+    u_statistic, p_value = _exact_u_tests(values, len(greater))
+    return float(u_statistic[0]), float(p_value[0]), 1.0 / math.comb(len(greater) + len(than), len(greater))
+
+
+def best_reachable_p(greater: list[float], than: list[float], missing_greater: int, missing_than: int) -> float | None:
+    """The smallest exact p-value of :func:`mann_whitney_greater` once ``missing_greater`` more values join
+    ``greater`` and ``missing_than`` more join ``than``, over every place they could take among the known values
+    (equal to one, or between two, in any order among themselves). Only the order of the pooled values matters to the
+    test, so trying one value per place covers every outcome. ``None`` when that takes more than
+    :data:`MAX_ENUMERATED` rank sums."""
+    m, n = len(greater) + missing_greater, len(than) + missing_than
+    if not greater and not than:  # every new value of ``greater`` above every one of ``than``: the observed split only
+        return 1.0 / math.comb(m + n, m)
+    known = sorted(set(greater) | set(than))
+    n_missing = missing_greater + missing_than
+    # Integer stand-ins with the same order: known value j at (j + 1) * (n_missing + 1), n_missing distinct slots in
+    # each gap, below the first and above the last.
+    stride = n_missing + 1
+    position = {value: (j + 1) * stride for j, value in enumerate(known)}
+    places = sorted({*position.values(), *(gap * stride + slot for gap in range(len(known) + 1)
+                                           for slot in range(1, stride))})  # fmt: skip
+    completions = math.comb(len(places) + missing_greater - 1, missing_greater) * math.comb(
+        len(places) + missing_than - 1, missing_than
+    )
+    if completions * math.comb(m + n, m) > MAX_ENUMERATED:
+        return None
+    fixed_greater = [position[value] for value in greater]
+    fixed_than = [position[value] for value in than]
+    rows = (
+        [*fixed_greater, *added_greater, *fixed_than, *added_than]
+        for added_greater in itertools.combinations_with_replacement(places, missing_greater)
+        for added_than in itertools.combinations_with_replacement(places, missing_than)
+    )
+    chunk = max(1, CHUNK_RANK_SUMS // math.comb(m + n, m))  # bounds the memory of one batch of rank sums
+    best = 1.0
+    while batch := list(itertools.islice(rows, chunk)):
+        best = min(best, float(_exact_u_tests(np.asarray(batch, dtype=float), m)[1].min()))
+    return best
+
+
+def _exact_u_tests(values: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """U and exact one-sided p-value of each row of ``values`` (its first ``m`` entries one group, the rest the other):
+    U is the group's midrank sum less ``m (m + 1) / 2``, and p the share of all ``m``-subsets of the row whose rank
+    sum reaches the group's."""
     from scipy import stats
 
-    def u_statistic(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
-        difference = x[..., :, None] - y[..., None, :]
-        return (difference > 0).sum(axis=(-2, -1)) + 0.5 * (difference == 0).sum(axis=(-2, -1))
-
-    result = stats.permutation_test(
-        (np.asarray(greater, dtype=float), np.asarray(than, dtype=float)), u_statistic, vectorized=True,
-        permutation_type="independent", alternative="greater", n_resamples=np.inf,
-    )  # fmt: skip
-    return float(result.statistic), float(result.pvalue), 1.0 / math.comb(len(greater) + len(than), len(greater))
+    ranks = stats.rankdata(values, axis=1)  # midranks: a tie counts one half in U
+    splits = np.asarray(list(itertools.combinations(range(values.shape[1]), m)), dtype=np.intp)
+    observed = ranks[:, :m].sum(axis=1)
+    # Midranks are multiples of one half, so these sums are exact in floating point.
+    reached = (ranks[:, splits].sum(axis=2) >= observed[:, None]).mean(axis=1)
+    return observed - m * (m + 1) / 2, reached
 
 
 def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTestResult:
@@ -72,7 +132,14 @@ def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTe
             reason = f"{method} seed {seed} has no {test.metric}{where}"
             return PlannedTestResult(**base, status="undecided", reason=reason)
     if finished < len(planned):
-        return PlannedTestResult(**base, status="waiting")
+        known = {
+            method: [float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds
+                     if by_run[(method, seed)]["status"] == "finished"]
+            for method in (test.greater, test.than)
+        }  # fmt: skip
+        missing = [len(test.seeds) - len(known[method]) for method in (test.greater, test.than)]
+        best = best_reachable_p(known[test.greater], known[test.than], *missing)
+        return PlannedTestResult(**base, status="waiting", best_reachable_p=best)
     greater, than = ([float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds]
                      for method in (test.greater, test.than))  # fmt: skip
     u_statistic, p_value, smallest_p = mann_whitney_greater(greater, than)

@@ -148,7 +148,7 @@ def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:
                 f"{_listed(result.than_values)} (seeds {_listed(test.seeds)} in order)"
             )
         else:
-            outcome = "waiting for its runs" if result.status == "waiting" else f"undecided: {result.reason}"
+            outcome = _waiting(result) if result.status == "waiting" else f"undecided: {result.reason}"
         task = test.task if test.evaluated_on is None else f"{test.task}, evaluated on {test.evaluated_on} object(s)"
         row = [f"`{test.name}`", task, f"{LABELS[test.metric]}: {test.greater} > {test.than}", _listed(test.seeds),
                f"{result.finished}/{result.planned}", *numbers, f"{test.level:g}", outcome]  # fmt: skip
@@ -157,6 +157,16 @@ def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:
     if values:
         lines += ["Values per run:", "", *values, ""]
     return lines
+
+
+def _waiting(result: PlannedTestResult) -> str:
+    """A waiting test's outcome: whether its unfinished runs could still show it, and the best p they could give."""
+    if result.best_reachable_p is None:
+        return "waiting for its runs (too many outcomes of them to say whether it can still be shown)"
+    reach = (
+        "can still be shown" if result.can_still_be_shown else f"can no longer be shown at level {result.test.level:g}"
+    )
+    return f"waiting for its runs; {reach}: at best p = {result.best_reachable_p:.3f}"
 
 
 def _listed(values: tuple[float, ...]) -> str:
@@ -233,8 +243,10 @@ def write_report(study: Study, output_dir: str | Path | None = None) -> dict[str
     atomic_write_text(output / "summary.csv", summary_csv(rows))
     pngs = plot_curves(study, rows, output)
     for result in run_planned_tests(study, rows):
-        verdict = (f"p = {result.p_value:.3f}, {'shown' if result.shown else 'not shown'}" if result.status == "decided"
-                   else result.status + (f" ({result.reason})" if result.reason else ""))  # fmt: skip
+        if result.status == "decided":
+            verdict = f"p = {result.p_value:.3f}, {'shown' if result.shown else 'not shown'}"
+        else:
+            verdict = _waiting(result) if result.status == "waiting" else f"undecided ({result.reason})"
         print(f"[study {study.name}] planned test {result.test.name}: {verdict}", flush=True)
     print(f"[study {study.name}] report: {output / 'tables.md'}, {output / 'summary.csv'}, "
           f"{', '.join(str(p) for p in pngs) or 'no curves yet'}", flush=True)  # fmt: skip
