@@ -134,6 +134,11 @@ def test_committed_study_files_are_valid():
         **grid_door_run.settings(),
         "task": {**grid_door_run.settings()["task"], "reward_type": "sparse"},
     }
+    budget = load_study(STUDIES / "search_door_budget.yaml")  # step 7: the grid's task (b) with twice its budget only
+    assert budget.methods == search.methods and budget.seeds == (0,)
+    assert all(getattr(budget, name) == getattr(full, name) for name in shared)
+    assert dataclasses.replace(budget.tasks["push_door"], budget=grid_door.budget) == grid_door
+    assert budget.tasks["push_door"].budget == 2 * grid_door.budget
     fetch = load_study(STUDIES / "fetch_stretch.yaml")  # DAIR and Attention as in the search, on the Fetch task
     assert fetch.methods == search.methods and all(getattr(fetch, name) == getattr(full, name) for name in shared)
     assert fetch.tasks["fetch_rearrange_1block"].env()[0] == "BimanualRearrange-v0"
