@@ -110,11 +110,14 @@ def _exact_u_tests(values: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     from scipy import stats
 
     ranks = stats.rankdata(values, axis=1)  # midranks: a tie counts one half in U
-    splits = np.asarray(list(itertools.combinations(range(values.shape[1]), m)), dtype=np.intp)
     observed = ranks[:, :m].sum(axis=1)
-    # Midranks are multiples of one half, so these sums are exact in floating point.
-    reached = (ranks[:, splits].sum(axis=2) >= observed[:, None]).mean(axis=1)
-    return observed - m * (m + 1) / 2, reached
+    all_splits = itertools.combinations(range(values.shape[1]), m)
+    chunk = max(1, CHUNK_RANK_SUMS // len(values))  # large groups have too many splits to hold at once
+    reached = np.zeros(len(values))
+    while splits := list(itertools.islice(all_splits, chunk)):
+        # Midranks are multiples of one half, so these sums are exact in floating point.
+        reached += (ranks[:, np.asarray(splits, dtype=np.intp)].sum(axis=2) >= observed[:, None]).sum(axis=1)
+    return observed - m * (m + 1) / 2, reached / math.comb(values.shape[1], m)
 
 
 def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTestResult:
