@@ -2,7 +2,7 @@
 # sparse reward (1 only for the disc on its goal) instead of the informative one (+1 more for the door held open), the
 # one change. Success, and so every criterion and evaluation, is the same: the disc on its goal. The grid's task (b)
 # models hold the door open at the end of most evaluation episodes yet never push the disc through (docs/results.md,
-# "Preset search"), the local minimum the paper names for the informative reward; the paper found DAIR and Attention
+# "Do the task (b) models learn half of the task?"), the local minimum the paper names for the informative reward; the paper found DAIR and Attention
 # more successful with the sparse reward on its Door and Box tasks. Budget (150k env steps on the task directly: it has
 # one object, so no curriculum) and seed are the grid's, so the grid's seed-0 DAIR and Attention runs of task (b) are
 # the informative-reward comparison. DAIR and Attention get the same settings; everything else is step 1's.

@@ -134,17 +134,15 @@ def run_planned_test(test: PlannedTest, rows: list[dict[str, Any]]) -> PlannedTe
             where = "" if test.evaluated_on is None else f" evaluated on {test.evaluated_on} object(s)"
             reason = f"{method} seed {seed} has no {test.metric}{where}"
             return PlannedTestResult(**base, status="undecided", reason=reason)
+    known = {
+        method: [float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds
+                 if by_run[(method, seed)]["status"] == "finished"]
+        for method in (test.greater, test.than)
+    }  # fmt: skip
+    greater, than = known[test.greater], known[test.than]
     if finished < len(planned):
-        known = {
-            method: [float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds
-                     if by_run[(method, seed)]["status"] == "finished"]
-            for method in (test.greater, test.than)
-        }  # fmt: skip
-        missing = [len(test.seeds) - len(known[method]) for method in (test.greater, test.than)]
-        best = best_reachable_p(known[test.greater], known[test.than], *missing)
+        best = best_reachable_p(greater, than, len(test.seeds) - len(greater), len(test.seeds) - len(than))
         return PlannedTestResult(**base, status="waiting", best_reachable_p=best)
-    greater, than = ([float(_criterion(test, by_run[(method, seed)])) for seed in test.seeds]
-                     for method in (test.greater, test.than))  # fmt: skip
     u_statistic, p_value, smallest_p = mann_whitney_greater(greater, than)
     return PlannedTestResult(**base, status="decided", greater_values=tuple(greater), than_values=tuple(than),
                              u_statistic=u_statistic, p_value=p_value, smallest_p=smallest_p)  # fmt: skip
