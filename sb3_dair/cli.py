@@ -72,14 +72,21 @@ def _cell(summary: dict[str, Any], key: str, scale: float) -> str:
     return "-" if not math.isfinite(mean) else f"{scale * mean:.1f} +- {scale * std:.1f}"
 
 
+def _by_region_cell(summary: dict[str, Any]) -> str:
+    shares = summary.get("goals_reached_by_region")
+    return "-" if shares is None else " / ".join(f"{100.0 * share:.0f}" for share in shares)
+
+
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
-    """A plain-text table of evaluation rows (each a summary plus ``model`` and ``algo``)."""
+    """A plain-text table of evaluation rows (each a summary plus ``model`` and ``algo``); ``by region %`` lists
+    each region's goals-reached share in region order (see :func:`task_regions`)."""
     table = frame(
         [
             {
                 "model": str(row["model"]),
                 "algo": str(row["algo"]),
                 **{title: _cell(row, key, scale) for key, title, scale in TABLE_COLUMNS},
+                "by region %": _by_region_cell(row),
                 "untouched": row["untouched_episodes"],
                 "episodes": row["episodes"],
             }
@@ -89,15 +96,36 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
     return to_text(table)
 
 
+def task_regions(env: Any) -> dict[str, list]:
+    """The env's task regions in goal order: ``regions`` (names) and ``required_regions`` (whether success needs
+    the region at its goal; a helper region such as a door only counts in the informative reward)."""
+    task = env.unwrapped.task
+    return {"regions": [region.name for region in task.regions], "required_regions": task.required_regions.tolist()}
+
+
+def _csv_row(row: dict[str, Any], regions: Sequence[str]) -> dict[str, Any]:
+    """A summary row without its episodes, the per-region lists as one column per region."""
+    flat = {k: v for k, v in row.items() if k not in ("episode_metrics", *_BY_REGION)}
+    for key in _BY_REGION:
+        shares = row.get(key)
+        for name, share in zip(regions, shares if shares is not None else [None] * len(regions), strict=True):
+            flat[key.replace("_by_region", f"_{name}")] = share
+    return flat
+
+
+#: the per-region keys of a summary (lists, in region order)
+_BY_REGION = ("goals_reached_by_region", "goals_reached_by_region_std")
+
+
 def write_results(path: Path, result: dict[str, Any]) -> None:
     """JSON: everything (settings, per-model summaries and episodes, aggregate; NaN as null). CSV: one row per model,
-    plus an ``all`` row across models when there are several."""
+    plus an ``all`` row across models when there are several, with a ``goals_reached_<region>`` column per region."""
     if path.suffix.lower() == ".json":
         atomic_write_text(path, json.dumps(json_safe(result), indent=2) + "\n")
         return
-    rows = [{k: v for k, v in row.items() if k != "episode_metrics"} for row in result["models"]]
+    rows = [_csv_row(row, result["regions"]) for row in result["models"]]
     if result.get("aggregate"):
-        rows.append(result["aggregate"])
+        rows.append(_csv_row(result["aggregate"], result["regions"]))
     write_table(frame(rows), path)
 
 
@@ -107,7 +135,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     env_kwargs, env = _scoring_env(args)
     loaded = [load_model(path, env, args.algo, **_trust(args)) for path in args.models]  # all checked first
     models = [_evaluate_model(args, env, path, *model) for path, model in zip(args.models, loaded, strict=True)]
-    result = _evaluation_result(args, env_kwargs, models)
+    result = _evaluation_result(args, env_kwargs, models, task_regions(env))
     _report(args, result, f"{args.episodes} deterministic episodes per model")
     env.close()
     return 0
@@ -125,7 +153,7 @@ def cmd_chance(args: argparse.Namespace) -> int:
         for seed in args.action_seeds
     ]  # fmt: skip
     result = {
-        **_evaluation_result(args, env_kwargs, rows, "action seeds"),
+        **_evaluation_result(args, env_kwargs, rows, task_regions(env), "action seeds"),
         "policy": args.policy,
         "action_seeds": args.action_seeds,
     }
@@ -145,6 +173,9 @@ def _scoring_env(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
 def _report(args: argparse.Namespace, result: dict[str, Any], episodes: str) -> None:
     """Print the table of ``result`` (its rows and aggregate) and write ``--output``."""
     print(f"{args.env} {result['env_kwargs'] or ''}: {episodes}, seeds from {args.seed}")
+    regions = zip(result["regions"], result["required_regions"], strict=True)
+    names = [name if required else f"{name} (helper)" for name, required in regions]
+    print(f"goals reached by region: {' / '.join(names)}")
     print(format_table([*result["models"], *([result["aggregate"]] if result["aggregate"] else [])]))
     if args.output is not None:
         write_results(args.output, result)
@@ -171,10 +202,14 @@ def _evaluate_model(
 
 
 def _evaluation_result(
-    args: argparse.Namespace, env_kwargs: dict[str, Any], models: list[dict[str, Any]], unit: str = "models"
+    args: argparse.Namespace,
+    env_kwargs: dict[str, Any],
+    models: list[dict[str, Any]],
+    regions: dict[str, list],
+    unit: str = "models",
 ) -> dict[str, Any]:
-    """What ``--output`` records: the settings, every model's row and, for several models, their aggregate (labelled
-    ``all (K <unit>)``)."""
+    """What ``--output`` records: the settings, the task's regions (:func:`task_regions`), every model's row and,
+    for several models, their aggregate (labelled ``all (K <unit>)``)."""
     aggregated = None
     if len(models) > 1:
         algos = "/".join(sorted({m["algo"] for m in models}))
@@ -185,6 +220,7 @@ def _evaluation_result(
         "episodes": args.episodes,
         "seed": args.seed,
         "conflict_distance": args.conflict_distance,
+        **regions,
         "models": models,
         "aggregate": aggregated,
     }

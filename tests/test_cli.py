@@ -36,6 +36,10 @@ def test_evaluate_end_to_end_json(tiny_models, tmp_path):
     assert data["aggregate"]["runs"] == 2 and data["aggregate"]["episodes"] == 4
     assert 0.0 <= data["aggregate"]["success_rate"] <= 1.0
     assert data["env_kwargs"] == {"n_objects": 1, "max_episode_steps": 8}
+    assert data["regions"] == ["object0"] and data["required_regions"] == [True]
+    for model in data["models"]:
+        ends = [episode["regions_reached"] for episode in model["episode_metrics"]]
+        assert model["goals_reached_by_region"] == [sum(end[0] for end in ends) / 2]
 
 
 def test_evaluate_end_to_end_csv_with_transfer(tiny_models, tmp_path):
@@ -47,6 +51,20 @@ def test_evaluate_end_to_end_csv_with_transfer(tiny_models, tmp_path):
         rows = list(csv.DictReader(file))
     assert len(rows) == 1 and rows[0]["algo"] == "dair" and rows[0]["transferred"] == "True"
     assert rows[0]["episodes"] == "2" and "domination_rate" in rows[0] and "finish_steps_std" in rows[0]
+    # one column per region, named after it, instead of a list in one cell
+    assert {"goals_reached_object0", "goals_reached_object1", "goals_reached_object1_std"} <= set(rows[0])
+    assert "goals_reached_by_region" not in rows[0]
+
+
+def test_chance_names_the_helper_region(tmp_path):
+    output = tmp_path / "chance.json"
+    env_args = ["--env", "BimanualPointPushDoor-v0", "--env-kwargs", "max_episode_steps=5"]
+    result = run_cli("chance", *env_args, "--episodes", 2, "--output", output, "--no-progress")
+    assert result.returncode == 0, result.stderr
+    assert "goals reached by region: object0 / door (helper)" in result.stdout and "by region %" in result.stdout
+    data = json.loads(output.read_text())
+    assert data["regions"] == ["object0", "door"] and data["required_regions"] == [True, False]
+    assert len(data["models"][0]["goals_reached_by_region"]) == 2
 
 
 def test_algorithm_detection(tiny_models):

@@ -76,6 +76,29 @@ def test_aggregate_across_runs():
         aggregate([])
 
 
+def test_goals_reached_by_region_tells_which_region_ends_at_its_goal():
+    # a door held open (second region) in two episodes of three, the object placed in one
+    ends = [[False, True], [True, True], [False, False]]
+    episodes = [episode_metrics(trace([[True, False]] * 2, reached=[[False, False], end])) for end in ends]
+    assert episodes[0].regions_reached == (False, True)
+    summary = summarize(episodes)
+    assert summary["goals_reached_by_region"] == pytest.approx([1 / 3, 2 / 3])
+    assert summary["goals_reached_by_region_std"] == pytest.approx([np.std([0, 1, 0]), np.std([1, 1, 0])])
+    assert summary["goals_reached"] == pytest.approx(0.5)  # the mean over regions of the per-region shares
+
+    other = summarize([episode_metrics(trace([[True, False]], reached=[[True, True]]))])
+    old = {k: v for k, v in other.items() if not k.startswith("goals_reached_by_region")}  # an older result file
+    combined = aggregate([summary, other, old])
+    assert combined["goals_reached_by_region"] == pytest.approx([(1 / 3 + 1) / 2, (2 / 3 + 1) / 2])
+    assert combined["goals_reached_by_region_runs"] == 2
+
+    # different region counts (a window across curriculum stages, or transfers): no per-region shares, no guess
+    three = episode_metrics(trace([[True, False]], reached=[[True, True, False]]))
+    assert summarize([episodes[0], three])["goals_reached_by_region"] is None
+    assert aggregate([summary, summarize([three])])["goals_reached_by_region"] is None
+    assert summarize([])["goals_reached_by_region"] is None
+
+
 def test_goals_reached_tells_one_object_placed_from_none():
     one_of_two = episode_metrics(trace([[True, False]] * 2, reached=[[True, True], [True, False]]))
     assert one_of_two.goals_reached == 0.5 and not one_of_two.success  # the last step counts, not the best
