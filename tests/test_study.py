@@ -278,6 +278,9 @@ def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
         curve = _read_csv(folder / "curve.csv")
         assert [int(row["num_timesteps"]) for row in curve] == [100, 200, 300]
         assert 0.0 <= float(curve[-1]["success_rate"]) <= 1.0
+        # each curve point says how many discs end on their goals, each disc apart in result.json
+        assert 0.0 <= float(curve[-1]["goals_reached"]) <= 1.0
+        assert len(result["curve"][-1]["goals_reached_by_region"]) == 2
         metrics = {int(row["n_objects"]): row for row in _read_csv(folder / "metrics.csv")}
         if result["method"] == "dair":  # curriculum 1 -> 2 discs, then evaluated on 1 and 3 discs
             assert [s["n_objects"] for s in result["stages"]] == [1, 2] and (folder / "stage1.zip").is_file()

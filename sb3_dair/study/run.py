@@ -5,8 +5,10 @@ Files of a run (``<output_dir>/runs/<task>/<method>/seed<k>/``)::
 
     result.json        written last: final metrics, transfer metrics, learning curve, settings (the run is finished)
     failed.json        the error of the last failed attempt (removed once the run finishes)
-    curve.csv          periodic deterministic evaluations on the target task (env steps, stage, criteria)
-    metrics.csv        final evaluation on the target task and the transfer evaluations (one row per object count)
+    curve.csv          periodic deterministic evaluations on the target task (env steps, stage, criteria, goals
+                       reached; result.json's curve also has goals reached by region)
+    metrics.csv        final evaluation on the target task and the transfer evaluations (one row per object count,
+                       criteria and goals reached)
     model.zip          the final model (no replay buffer): ``python -m sb3_dair evaluate model.zip ...``
     stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum)
     checkpoint/        the resumable checkpoint of an unfinished run (model, replay buffer, state), see
@@ -49,8 +51,13 @@ from sb3_dair.study.schema import RunSpec
 
 RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
 CURVE_COLUMNS = (
-    "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "untouched_episodes", "episodes", "train_seconds",
+    "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
+    "train_seconds",
 )  # fmt: skip
+
+#: the summary keys a learning-curve point keeps (goals reached tells a policy stuck on a helper region, such as a
+#: door held open, from one that does nothing)
+CURVE_SUMMARY_KEYS = (*CRITERIA, "goals_reached", "goals_reached_by_region", "untouched_episodes", "episodes")
 
 
 def clean(summary: dict[str, Any]) -> dict[str, Any]:
@@ -133,7 +140,7 @@ class StudyCallback(BaseCallback):
             "num_timesteps": int(model.num_timesteps),
             "stage": stage + 1,
             "stage_n_objects": self.run.task.stages_for(self.run.method)[stage].n_objects,
-            **{key: clean(summary)[key] for key in (*CRITERIA, "untouched_episodes", "episodes")},
+            **{key: clean(summary)[key] for key in CURVE_SUMMARY_KEYS},
             "train_seconds": round(self.train_seconds(), 1),
         }
         self.state["curve"].append(row)
@@ -335,7 +342,8 @@ def _finish(
         "system": system_info(),  # of the machine that finished the run (resumes may have run elsewhere)
     }
     _write_csv(folder / "curve.csv", state["curve"], CURVE_COLUMNS)
-    metric_columns = ("kind", "n_objects", "episodes", *CRITERIA, *(f"{c}_std" for c in CRITERIA), "untouched_episodes")
+    measured = (*CRITERIA, "goals_reached")
+    metric_columns = ("kind", "n_objects", "episodes", *measured, *(f"{c}_std" for c in measured), "untouched_episodes")
     _write_csv(folder / "metrics.csv", rows, metric_columns)
     atomic_write_json(folder / RESULT_FILE, result)
     if verbose:
