@@ -90,3 +90,25 @@ def test_quoted_run_counts_are_the_committed_ones():
     expected = (str(len(finished_runs("cpu_repro"))), str(total))
     for doc, counts in quoted.items():
         assert set(counts) == {expected}, f"{doc} quotes {counts}, the committed runs are {expected}"
+
+
+#: the committed models saved before every study model recorded its task (docs/results.md, "Files")
+MODELS_WITHOUT_TASK = {
+    *(
+        f"cpu_repro/runs/{task}/sac_mlp/seed{seed}/model.zip"
+        for task in ("push_door", "rearrange_2disc")
+        for seed in range(3)
+    ),
+    *(f"search_rearrange/runs/rearrange_2disc/{method}/seed0/model.zip" for method in ("attention", "dair")),
+}
+
+
+def test_only_the_documented_models_lack_their_task_record():
+    from sb3_dair.tools.model_files import read_raw_data
+    from sb3_dair.tools.task_record import TASK_KEY
+
+    models = sorted((ROOT / "results").glob("**/model.zip"))
+    without = {str(path.relative_to(ROOT / "results")) for path in models if TASK_KEY not in read_raw_data(path)}
+    assert without == MODELS_WITHOUT_TASK
+    assert "Eight committed models were saved before" in (ROOT / "docs" / "results.md").read_text()
+    assert len(MODELS_WITHOUT_TASK) == 8
