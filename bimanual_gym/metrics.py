@@ -91,7 +91,7 @@ def summarize(episodes: Iterable[EpisodeMetrics]) -> dict[str, Any]:
     ``goals_reached_by_region`` (with its ``_std``): each region's share of episodes that end with it at its goal, a
     list in region order (``None`` where it is undefined, see :func:`_per_region`)."""
     episodes = list(episodes)
-    summary: dict[str, float | int] = {"episodes": len(episodes)}
+    summary: dict[str, Any] = {"episodes": len(episodes)}
     dominations = [e.domination for e in episodes if e.domination is not None]
     finishes = [float(e.finish_step) for e in episodes if e.success and e.finish_step is not None]
     values = {
@@ -121,7 +121,7 @@ def aggregate(summaries: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """
     if len(summaries) == 0:
         raise ValueError("summaries must hold at least one run")
-    result: dict[str, float | int] = {
+    result: dict[str, Any] = {
         "runs": len(summaries),
         "episodes": int(sum(s["episodes"] for s in summaries)),
         "untouched_episodes": int(sum(s["untouched_episodes"] for s in summaries)),
