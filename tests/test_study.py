@@ -331,6 +331,13 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
     checkpoint = folder / "checkpoint" / state["directory"]
     assert {p.name for p in checkpoint.iterdir()} == {"model.zip", "replay_buffer.pkl"}
     curve_before = state["curve"]
+    # the report says how far the interrupted run got instead of calling it missing
+    tables = write_report(study, tmp_path)["tables"].read_text()
+    last = f"{curve_before[-1]['success_rate']:.2f}"
+    assert f"dair seed 0: unfinished (checkpoint at 200 of 300 env steps; last learning-curve success {last})" in tables
+    assert "| dair | 0/1 |" in tables
+    summary = _read_csv(tmp_path / "summary.csv")
+    assert summary[0]["status"] == "unfinished" and summary[0]["num_timesteps"] == "200"
 
     result = execute_run(run, tmp_path, verbose=0)
     # Stage 2 had collected 100 transitions (steps 101-200) into its fresh replay buffer when the run stopped
@@ -431,6 +438,9 @@ def test_a_run_is_never_resumed_or_skipped_under_changed_settings(tmp_path):
     changed = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [32]}}, seeds=[0]).runs()[0]
     with pytest.raises(ValueError, match=r"was made with other settings \(changed: method\)"):
         execute_run(changed, tmp_path, verbose=0)
+    changed_study = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [32]}}, seeds=[0])
+    tables = write_report(changed_study, tmp_path)["tables"].read_text()
+    assert "sac_mlp seed 0: stale (its checkpoint was made with other settings)" in tables
     execute_run(run, tmp_path, verbose=0)
     # checkpoint_every does not change the result: the finished run is skipped
     assert execute_run(tiny(methods=mlp, seeds=[0], checkpoint_every=50).runs()[0], tmp_path, verbose=0)["resumes"]

@@ -1,10 +1,12 @@
-"""The study's tables and learning curves, from the per-run files (finished, failed and missing runs all listed).
+"""The study's tables and learning curves, from the per-run files (finished, failed, unfinished and missing runs all
+listed).
 
 Written into the output folder:
 
 - ``tables.md``: per task, every criterion as mean +- std over the finished runs, a 95 % percentile-bootstrap
   confidence interval of the mean and the number of runs ``n`` that define it; the transfer table (trained on the
-  task's object count, evaluated on others); failed and missing runs named; the study's planned tests
+  task's object count, evaluated on others); failed, unfinished (with their checkpoint's step count and last
+  learning-curve success) and missing runs named; the study's planned tests
   (:mod:`sb3_dair.study.planned_tests`), decided or waiting for their runs.
 - ``summary.csv``: one row per run (status, final criteria, train time).
 - ``curves_<task>.png``: success, domination and conflict of the periodic evaluations against env steps, mean over
@@ -29,7 +31,7 @@ import numpy as np
 from bimanual_gym.metrics import CRITERIA
 from sb3_dair.study.checkpoint import atomic_write_text
 from sb3_dair.study.planned_tests import PlannedTestResult, run_planned_tests
-from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, is_finished
+from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, checkpoint_progress, is_finished
 from sb3_dair.study.schema import Study
 
 LABELS = {
@@ -46,7 +48,8 @@ PLANNED_TEST_COLUMNS = ("test", "task", "hypothesis", "seeds", "runs finished", 
 
 def collect(study: Study, output_dir: str | Path) -> list[dict[str, Any]]:
     """Every run of the grid: its ``result.json`` if made with the current settings, else its ``failed.json``, else
-    ``{"status": "stale"}`` (a result of other settings) or ``{"status": "missing"}``."""
+    ``{"status": "stale"}`` (a result of other settings), else its checkpoint's progress (``"unfinished"``, see
+    :func:`~sb3_dair.study.run.checkpoint_progress`), else ``{"status": "missing"}``."""
     rows = []
     for run in study.runs():
         folder = run.directory(output_dir)
@@ -57,6 +60,8 @@ def collect(study: Study, output_dir: str | Path) -> list[dict[str, Any]]:
             rows.append({**base, **json.loads((folder / FAILED_FILE).read_text())})
         elif (folder / RESULT_FILE).is_file():
             rows.append({**base, "status": "stale", "error": "result.json was made with other settings"})
+        elif (progress := checkpoint_progress(run, output_dir)) is not None:
+            rows.append({**base, **progress})
         else:
             rows.append({**base, "status": "missing"})
     return rows
@@ -107,10 +112,7 @@ def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
         for method in study.methods.values():
             runs = [row for row in task_rows if row["method"] == method.name]
             finished = [row for row in runs if row["status"] == "finished"]
-            for row in runs:
-                if row["status"] != "finished":
-                    problems.append(f"{method.name} seed {row['seed']}: {row['status']}"
-                                    + (f" ({row['error']})" if row.get("error") else ""))  # fmt: skip
+            problems += [_not_finished(method.name, row, task.budget) for row in runs if row["status"] != "finished"]
             counts = f"{len(finished)}/{len(runs)}"
             cells = [cell([row["final"][c] for row in finished], 1 if c == "finish_steps" else 2) for c in CRITERIA]
             minutes = cell([row["train_seconds"] / 60 for row in finished], 1)
@@ -123,6 +125,19 @@ def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
     if study.planned_tests:
         lines += planned_tests_markdown(run_planned_tests(study, rows))
     return "\n".join(lines)
+
+
+def _not_finished(method: str, row: dict[str, Any], budget: int) -> str:
+    """``method seed k: status (why, or how far it got)`` for the list of runs left out of a table."""
+    if row.get("error"):
+        detail = row["error"]
+    elif row["status"] == "unfinished":
+        curve = row["curve"]
+        last = f"; last learning-curve success {curve[-1]['success_rate']:.2f}" if curve else ""
+        detail = f"checkpoint at {row['num_timesteps']} of {budget} env steps{last}"
+    else:
+        detail = ""
+    return f"{method} seed {row['seed']}: {row['status']}" + (f" ({detail})" if detail else "")
 
 
 def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:

@@ -49,7 +49,7 @@ from sb3_dair.study.checkpoint import (
 from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model
 from sb3_dair.study.schema import RunSpec
 
-RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
+RESULT_FILE, FAILED_FILE, CHECKPOINT_FOLDER = "result.json", "failed.json", "checkpoint"
 CURVE_COLUMNS = (
     "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
     "train_seconds",
@@ -211,6 +211,24 @@ def is_finished(run: RunSpec, output_dir: str | Path) -> bool:
     return result.get("status") == "finished" and result.get("run_settings") == _comparable(run.settings())
 
 
+def checkpoint_progress(run: RunSpec, output_dir: str | Path) -> dict[str, Any] | None:
+    """How far an interrupted run got, from its checkpoint: ``status`` ``"unfinished"`` with ``num_timesteps``,
+    ``train_seconds`` and the learning ``curve`` so far; ``"stale"`` for a checkpoint of other settings (the run
+    would refuse it); ``None`` without a checkpoint. An unreadable checkpoint is ``"unfinished"`` with the
+    ``error`` that resuming it would raise."""
+    folder = run.directory(output_dir) / CHECKPOINT_FOLDER
+    try:
+        state = read_checkpoint(folder)
+    except (OSError, ValueError) as error:  # a checkpoint directory or JSON gone missing or broken
+        return {"status": "unfinished", "error": f"checkpoint unreadable: {error}"}
+    if state is None:
+        return None
+    if state.get("run_settings") != _comparable(run.settings()):
+        return {"status": "stale", "error": "its checkpoint was made with other settings"}
+    progress = {key: state[key] for key in ("num_timesteps", "train_seconds", "curve")}
+    return {"status": "unfinished", **progress}
+
+
 def execute_run(
     run: RunSpec, output_dir: str | Path, callbacks: Sequence[BaseCallback] = (), verbose: int = 1
 ) -> dict[str, Any]:
@@ -238,7 +256,7 @@ def execute_run(
     algorithm = ALGORITHM_CLASSES[method.algo]
     stages = task.stages_for(method)
     stage_ends = np.cumsum([stage.steps for stage in stages]).tolist()
-    checkpoint_folder = folder / "checkpoint"
+    checkpoint_folder = folder / CHECKPOINT_FOLDER
     eval_env_id, eval_kwargs = task.env()
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
