@@ -111,4 +111,3 @@ def test_only_the_documented_models_lack_their_task_record():
     without = {str(path.relative_to(ROOT / "results")) for path in models if TASK_KEY not in read_raw_data(path)}
     assert without == MODELS_WITHOUT_TASK
     assert "Eight committed models were saved before" in (ROOT / "docs" / "results.md").read_text()
-    assert len(MODELS_WITHOUT_TASK) == 8

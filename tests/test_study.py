@@ -435,10 +435,9 @@ def test_a_run_is_never_resumed_or_skipped_under_changed_settings(tmp_path):
     run = tiny(methods=mlp, seeds=[0]).runs()[0]
     with pytest.raises(KeyboardInterrupt):
         execute_run(run, tmp_path, callbacks=[Interrupt(run.directory(tmp_path) / "checkpoint", after=100)], verbose=0)
-    changed = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [32]}}, seeds=[0]).runs()[0]
-    with pytest.raises(ValueError, match=r"was made with other settings \(changed: method\)"):
-        execute_run(changed, tmp_path, verbose=0)
     changed_study = tiny(methods={"sac_mlp": {"algo": "sac", "net_arch": [32]}}, seeds=[0])
+    with pytest.raises(ValueError, match=r"was made with other settings \(changed: method\)"):
+        execute_run(changed_study.runs()[0], tmp_path, verbose=0)
     tables = write_report(changed_study, tmp_path)["tables"].read_text()
     assert "sac_mlp seed 0: stale (its checkpoint was made with other settings)" in tables
     execute_run(run, tmp_path, verbose=0)
