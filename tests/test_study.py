@@ -13,6 +13,7 @@ import pytest
 import torch as th
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.save_util import load_from_zip_file
 
 from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
@@ -349,6 +350,26 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
     stamp = (folder / "result.json").stat().st_mtime_ns
     assert execute_run(run, tmp_path, verbose=0) == result
     assert (folder / "result.json").stat().st_mtime_ns == stamp
+
+
+def test_a_run_repeats_bit_for_bit_on_the_same_machine(tmp_path):
+    """The same run twice on one machine: the same learning curve, final criteria, transfer and weights; only the
+    wall times differ (across CPUs float results need not agree: docs/results.md, step 7)."""
+    study = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}}, seeds=[0])
+    run = study.runs()[0]
+    first, second = (execute_run(run, tmp_path / name, verbose=0) for name in ("first", "second"))
+
+    def without_wall_time(curve):
+        return [{key: value for key, value in point.items() if key != "train_seconds"} for point in curve]
+
+    assert without_wall_time(first["curve"]) == without_wall_time(second["curve"])
+    assert first["final"] == second["final"] and first["transfer"] == second["transfer"]
+    weights = [
+        load_from_zip_file(run.directory(tmp_path / name) / "model.zip", load_data=False)[1]["policy"]
+        for name in ("first", "second")
+    ]
+    assert weights[0].keys() == weights[1].keys()
+    assert all(th.equal(weights[0][key], weights[1][key]) for key in weights[0])
 
 
 def test_a_failed_run_is_recorded_and_reported(tmp_path):
