@@ -19,6 +19,7 @@ from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
 from sb3_dair.study.checkpoint import read_checkpoint
 from sb3_dair.study.grid import pending_runs
+from sb3_dair.study.report import collect, curve_groups
 from sb3_dair.study.run import _comparable, execute_run_safely
 from sb3_dair.study.schema import PlannedTest
 from sb3_dair.tools.model_files import read_raw_data
@@ -332,8 +333,13 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
     checkpoint = folder / "checkpoint" / state["directory"]
     assert {p.name for p in checkpoint.iterdir()} == {"model.zip", "replay_buffer.pkl"}
     curve_before = state["curve"]
-    # the report says how far the interrupted run got instead of calling it missing
-    tables = write_report(study, tmp_path)["tables"].read_text()
+    # the report says how far the interrupted run got instead of calling it missing, and draws its curve so far
+    report = write_report(study, tmp_path)
+    tables = report["tables"].read_text()
+    assert [p.name for p in report["curves"]] == ["curves_rearrange.png"]
+    rows = collect(study, tmp_path)
+    (line,) = curve_groups(study, rows, "rearrange")["dair, unfinished"]
+    assert line["success_rate"][:, 0].tolist() == [point["num_timesteps"] for point in state["curve"]]
     last = f"{curve_before[-1]['success_rate']:.2f}"
     assert f"dair seed 0: unfinished (checkpoint at 200 of 300 env steps; last learning-curve success {last})" in tables
     assert "| dair | 0/1 |" in tables
@@ -345,6 +351,7 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
     assert result["resumes"] == [{"num_timesteps": 200, "replay_buffer_size": 100 // study.training["n_envs"]}]
     assert result["num_timesteps"] == 300
     assert result["curve"][: len(curve_before)] == curve_before and result["curve"][-1]["num_timesteps"] == 300
+    assert list(curve_groups(study, collect(study, tmp_path), "rearrange")) == ["dair"]
 
     # A finished run is skipped: nothing is trained or rewritten
     stamp = (folder / "result.json").stat().st_mtime_ns

@@ -10,7 +10,7 @@ Written into the output folder:
   (:mod:`sb3_dair.study.planned_tests`), decided or waiting for their runs.
 - ``summary.csv``: one row per run (status, final criteria, train time).
 - ``curves_<task>.png``: success, domination and conflict of the periodic evaluations against env steps, mean over
-  seeds with a +- one standard deviation band.
+  seeds with a +- one standard deviation band; unfinished runs' curves so far as lines of their own.
 
 The confidence interval resamples runs with replacement within each (task, method) cell: the stratified bootstrap of
 rliable (Agarwal et al., 2021) for one task, computed with ``scipy.stats.bootstrap`` (rliable 1.2 does not import
@@ -42,6 +42,7 @@ LABELS = {
     "finish_steps": "finish steps",
 }
 BOOTSTRAP_RESAMPLES = 10_000
+CURVE_METRICS = ("success_rate", "domination_rate", "conflict_rate")
 PLANNED_TEST_COLUMNS = ("test", "task", "hypothesis", "seeds", "runs finished", "U", "p", "smallest possible p",
                         "level", "outcome")  # fmt: skip
 
@@ -221,33 +222,44 @@ def summary_csv(rows: list[dict[str, Any]]) -> str:
 
 
 def plot_curves(study: Study, rows: list[dict[str, Any]], output_dir: Path) -> list[Path]:
-    """One PNG per task with the periodic evaluations' curves, mean +- std over each method's seeds."""
+    """One PNG per task with the periodic evaluations' curves (:func:`curve_groups`)."""
     from sb3_dair.plots.curves import plot_learning_curves
 
     paths = []
     for task in study.tasks.values():
-        runs: dict[str, list[dict[str, np.ndarray]]] = {}
-        for method in study.methods.values():
-            seeds = []
-            for row in rows:
-                if row["task"] == task.name and row["method"] == method.name and row["status"] == "finished":
-                    curve = {
-                        metric: np.array(
-                            [(p["num_timesteps"], p[metric]) for p in row["curve"] if p[metric] is not None],
-                            dtype=float,
-                        ).reshape(-1, 2)
-                        for metric in ("success_rate", "domination_rate", "conflict_rate")
-                    }
-                    seeds.append(curve)
-            if seeds:
-                runs[method.name] = seeds
-        if not runs or not any(len(seed["success_rate"]) for seeds in runs.values() for seed in seeds):
-            continue
-        path = output_dir / f"curves_{task.name}.png"
-        plot_learning_curves(runs, path, metrics=("success_rate", "domination_rate", "conflict_rate"),
-                             title=f"{study.name}: {task.name}")  # fmt: skip
-        paths.append(path)
+        groups = curve_groups(study, rows, task.name)
+        if groups:
+            path = output_dir / f"curves_{task.name}.png"
+            plot_learning_curves(groups, path, metrics=CURVE_METRICS, title=f"{study.name}: {task.name}")
+            paths.append(path)
     return paths
+
+
+def curve_groups(study: Study, rows: list[dict[str, Any]], task: str) -> dict[str, list[dict[str, np.ndarray]]]:
+    """The lines of a task's learning-curve plot: ``label -> one curve per seed``, each method's finished runs under
+    its name, its unfinished runs (their checkpoints' curves) as ``<method>, unfinished``, never averaged with
+    finished ones; runs without a curve point are left out."""
+    groups = {}
+    for method in study.methods.values():
+        for status, label in (("finished", method.name), ("unfinished", f"{method.name}, unfinished")):
+            seeds = [
+                _curve_arrays(row["curve"])
+                for row in rows
+                if (row["task"], row["method"], row["status"]) == (task, method.name, status) and row.get("curve")
+            ]
+            if seeds:
+                groups[label] = seeds
+    return groups
+
+
+def _curve_arrays(curve: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+    """``metric -> (K, 2)`` array of ``(env steps, value)`` of a run's learning-curve points that define it."""
+    return {
+        metric: np.array(
+            [(p["num_timesteps"], p[metric]) for p in curve if p[metric] is not None], dtype=float
+        ).reshape(-1, 2)
+        for metric in CURVE_METRICS
+    }
 
 
 def write_report(study: Study, output_dir: str | Path | None = None) -> dict[str, Any]:
