@@ -165,6 +165,18 @@ def test_committed_study_files_are_valid():
             "tasks.rearrange.reward_type: must be one of ['sparse', 'informative', 'dense'], got 'shaped'",
         ),
         (
+            {"tasks": {"rearrange": {**TINY["tasks"]["rearrange"], "demonstrations": -1}}},
+            "tasks.rearrange.demonstrations: must be an int >= 0, got -1",
+        ),
+        (
+            {
+                "training": {**TINY["training"], "n_envs": 2},
+                "tasks": {"rearrange": {**TINY["tasks"]["rearrange"], "demonstrations": 3}},
+            },
+            "tasks.rearrange.demonstrations: must be a multiple of n_envs (2 for method 'dair': the envs run whole "
+            "episodes side by side), got 3",
+        ),
+        (
             {"planned_tests": {"t": {**PLANNED["dair_above_mlp"], "metric": "reward"}}},
             "planned_tests.t.metric: must be",
         ),
@@ -377,6 +389,28 @@ def test_a_run_repeats_bit_for_bit_on_the_same_machine(tmp_path):
     ]
     assert weights[0].keys() == weights[1].keys()
     assert all(th.equal(weights[0][key], weights[1][key]) for key in weights[0])
+
+
+def test_scripted_demonstrations_start_every_stage_count_in_its_budget_and_are_not_repeated_on_resume(tmp_path):
+    task = {**TINY["tasks"]["rearrange"], "demonstrations": 2}  # 1 disc: 30-step episodes; 2 discs: 60
+    study = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}}, seeds=[0], tasks={"rearrange": task},
+                 checkpoint_every=50)  # fmt: skip
+    run = study.runs()[0]
+    assert run.settings()["task"]["demonstrations"] == 2
+    # without them the key is absent, so that the runs recorded before it existed are still recognised
+    assert "demonstrations" not in tiny().runs()[0].settings()["task"]
+    folder = run.directory(tmp_path)
+    with pytest.raises(KeyboardInterrupt):  # stage 2: demonstrations to 220 steps, a checkpoint at 250
+        execute_run(run, tmp_path, callbacks=[Interrupt(folder / "checkpoint", after=250)], verbose=0)
+    result = execute_run(run, tmp_path, verbose=0)
+    assert result["resumes"][0]["num_timesteps"] == 250
+    assert [(d["stage"], d["episodes"], d["env_steps"]) for d in result["demonstrations"]] == [(1, 2, 60), (2, 2, 120)]
+    assert result["num_timesteps"] == 300 and [point["num_timesteps"] for point in result["curve"]] == [100, 300]
+
+    too_many = tiny(tasks={"rearrange": {**task, "demonstrations": 4}}, seeds=[0])
+    message = "tasks.rearrange.demonstrations: 4 episodes of 30 steps do not fit in the stage's 100 env steps"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        execute_run(too_many.runs()[0], tmp_path / "too_many", verbose=0)
 
 
 def test_a_failed_run_is_recorded_and_reported(tmp_path):

@@ -35,6 +35,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from bimanual_gym.metrics import CRITERIA
+from sb3_dair.common.demonstrations import add_scripted_demonstrations
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
@@ -268,6 +269,8 @@ def execute_run(
         print(f"[{run.key}] starting {where}: {len(stages)} stage(s), {task.budget} env steps", flush=True)
     state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "train_seconds": 0.0,
                              "run_settings": _comparable(run.settings())}  # fmt: skip
+    if task.demonstrations:  # absent otherwise, as in the runs recorded before demonstrations existed
+        state["demonstrations"] = []
     if saved is not None:
         state = {key: saved[key] for key in state}
     model: BaseAlgorithm | None = None
@@ -298,6 +301,8 @@ def execute_run(
             model.learning_starts = model.num_timesteps + training["learning_starts"]  # type: ignore[attr-defined]
             model.set_random_seed(run.seed + 1000 * index)
         state.update(stage=index, stage_complete=False)
+        if task.demonstrations and not (saved is not None and index == saved["stage"]):
+            _add_demonstrations(run, model, stage_ends[index], state, verbose)  # type: ignore[arg-type]
         callback = StudyCallback(run, state, eval_env, checkpoint_folder, verbose)
         remaining = int(stage_ends[index] - model.num_timesteps)
         if remaining > 0:
@@ -309,6 +314,26 @@ def execute_run(
         env.close()
     assert model is not None
     return _finish(run, folder, model, state, eval_env, verbose)
+
+
+def _add_demonstrations(
+    run: RunSpec, model: OffPolicyAlgorithm, stage_end: int, state: dict[str, Any], verbose: int
+) -> None:
+    """The task's scripted demonstrations into a stage's fresh replay buffer; their time counts as training."""
+    n_episodes = run.task.demonstrations
+    episode_steps = model.get_env().envs[0].spec.max_episode_steps  # type: ignore[union-attr]
+    if model.num_timesteps + n_episodes * episode_steps > stage_end:
+        raise ValueError(
+            f"tasks.{run.task.name}.demonstrations: {n_episodes} episodes of {episode_steps} steps do not fit in the "
+            f"stage's {stage_end - model.num_timesteps} env steps"
+        )
+    started = time.time()
+    added = add_scripted_demonstrations(model, n_episodes)
+    state["train_seconds"] = float(state["train_seconds"]) + time.time() - started
+    state["demonstrations"].append({"stage": state["stage"] + 1, **added})
+    if verbose:
+        print(f"[{run.key}] {added['episodes']} scripted demonstrations ({added['env_steps']} env steps, "
+              f"{added['successes']} successful) in the replay buffer", flush=True)  # fmt: skip
 
 
 def _finish(
@@ -357,6 +382,7 @@ def _finish(
         "transfer": transfer,
         "curve": state["curve"],
         "resumes": state["resumes"],
+        **({"demonstrations": state["demonstrations"]} if "demonstrations" in state else {}),
         "system": system_info(),  # of the machine that finished the run (resumes may have run elsewhere)
     }
     _write_csv(folder / "curve.csv", state["curve"], CURVE_COLUMNS)

@@ -185,6 +185,9 @@ class Task:
     ``curriculum`` stages apply to the methods whose weights carry across object counts; the others train on the
     target count for the whole ``budget`` (the stages' steps add up to it). ``reward_type`` replaces the
     configuration's training reward (``None``: keep it); success, and so every criterion, does not depend on it.
+    ``demonstrations`` episodes of the task's scripted two-robot controller start each stage's replay buffer
+    (:func:`~sb3_dair.common.demonstrations.add_scripted_demonstrations`); their env steps count in the stage's
+    budget. The paper uses none (``0``, the default).
     """
 
     name: str
@@ -194,6 +197,7 @@ class Task:
     curriculum: tuple[Stage, ...]
     transfer_n_objects: tuple[int, ...]
     reward_type: str | None = None
+    demonstrations: int = 0
 
     def env(self, n_objects: int | None = None) -> tuple[str, dict[str, Any]]:
         """Env ID and ``gym.make`` kwargs, with ``n_objects`` objects (default: the task's)."""
@@ -280,6 +284,8 @@ class RunSpec:
         task_keys = ["config", "n_objects", "budget", "curriculum", "transfer_n_objects"]
         if self.task.reward_type is not None:  # absent otherwise: runs recorded before the key existed stay valid
             task_keys.append("reward_type")
+        if self.task.demonstrations:  # likewise
+            task_keys.append("demonstrations")
         return {
             "task": {key: task[key] for key in task_keys},
             "algo": self.method.algo,
@@ -377,6 +383,14 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
             tasks[task_name] = task
     if "tasks" in top and not tasks and not checker.problems:
         checker.problems.append("tasks: must declare at least one task")
+    for task in tasks.values():
+        for method in methods.values():
+            n_envs = {**training, **method.training}["n_envs"]
+            if task.demonstrations and n_envs and task.demonstrations % n_envs:
+                checker.problems.append(
+                    f"tasks.{task.name}.demonstrations: must be a multiple of n_envs ({n_envs} for method "
+                    f"{method.name!r}: the envs run whole episodes side by side), got {task.demonstrations}"
+                )
 
     # names as declared, so that a method or task with problems of its own is not reported again here
     declared = {key: list(top[key]) if isinstance(top.get(key), dict) else [] for key in ("methods", "tasks")}
@@ -434,12 +448,14 @@ def _parse_planned_test(
 
 
 def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) -> Task | None:
-    checker.unknown(block, {"config", "n_objects", "budget", "curriculum", "transfer_n_objects", "reward_type"}, path)
+    allowed = {"config", "n_objects", "budget", "curriculum", "transfer_n_objects", "reward_type", "demonstrations"}
+    checker.unknown(block, allowed, path)
     config = checker.value(block.get("config"), _choice(*CONFIGS), f"{path}.config")
     reward_type = None
     if "reward_type" in block:
         reward_type = checker.value(block["reward_type"], _choice(*REWARD_TYPES), f"{path}.reward_type")
     budget = checker.value(block.get("budget"), _int(1), f"{path}.budget")
+    demonstrations = checker.value(block.get("demonstrations", 0), _int(0), f"{path}.demonstrations")
     takes_objects = config in OBJECT_COUNT_CONFIGS
     n_objects = None
     if "n_objects" in block:
@@ -477,7 +493,7 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
         checker.problems.append(f"{path}.transfer_n_objects: configuration {config!r} has a fixed number of objects")
     if config is None or budget is None:
         return None
-    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer), reward_type)
+    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer), reward_type, demonstrations or 0)
 
 
 #: blocks that a study which ``extends`` another merges key by key; its other keys replace the other study's
