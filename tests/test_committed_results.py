@@ -21,6 +21,7 @@ STUDIES = [
     "cpu_repro_extra_seeds",
     "fetch_stretch",
     "search_door_budget",
+    "search_door_demonstrations",
     "search_door_sparse",
     "search_rearrange",
     "search_rearrange_informative",
