@@ -25,6 +25,7 @@ STUDIES = [
     "search_door_sparse",
     "search_rearrange",
     "search_rearrange_informative",
+    "search_rearrange_demonstrations",
     "search_rearrange_lr",
     "search_rearrange_split",
     "search_rearrange_utd",
