@@ -19,6 +19,7 @@ from sb3_dair import CPU_ENV_ID, cpu_env_kwargs
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, run_study, write_report
 from sb3_dair.study.checkpoint import read_checkpoint
 from sb3_dair.study.grid import pending_runs
+from sb3_dair.study.methods import check_study
 from sb3_dair.study.report import collect, curve_groups
 from sb3_dair.study.run import _comparable, execute_run_safely
 from sb3_dair.study.schema import PlannedTest
@@ -409,7 +410,9 @@ def test_scripted_demonstrations_start_every_stage_count_in_its_budget_and_are_n
 
     too_many = tiny(tasks={"rearrange": {**task, "demonstrations": 4}}, seeds=[0])
     message = "tasks.rearrange.demonstrations: 4 episodes of 30 steps do not fit in the stage's 100 env steps"
-    with pytest.raises(ValueError, match=re.escape(message)):
+    with pytest.raises(StudyError, match=re.escape(f"task rearrange, method dair, stage 1: {message}")):
+        check_study(too_many)  # before any run of a grid starts
+    with pytest.raises(ValueError, match=re.escape(message)):  # and a run started on its own
         execute_run(too_many.runs()[0], tmp_path / "too_many", verbose=0)
 
 

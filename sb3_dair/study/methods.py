@@ -14,7 +14,7 @@ from stable_baselines3.common.type_aliases import GymEnv
 from sb3_dair.dair import SAC, DairPolicy
 from sb3_dair.maddpg import MADDPG
 from sb3_dair.mlp import PerAgentMlpPolicy, ScaledCombinedExtractor
-from sb3_dair.study.schema import Method, Study, StudyError
+from sb3_dair.study.schema import Method, Study, StudyError, Task
 from sb3_dair.tools.task_record import remember_task
 
 #: the class that saves and loads each algorithm's models
@@ -87,18 +87,30 @@ def build_model(
     raise ValueError(f"unknown algorithm {method.algo!r}; choose one of {sorted(ALGORITHM_CLASSES)}")
 
 
+def demonstrations_misfit(task: Task, stage_steps: int, episode_steps: int) -> str | None:
+    """Why ``task``'s demonstrations do not fit in a stage of ``stage_steps`` env steps, or ``None`` if they do."""
+    if task.demonstrations * episode_steps <= stage_steps:
+        return None
+    return (f"tasks.{task.name}.demonstrations: {task.demonstrations} episodes of {episode_steps} steps do not fit in "
+            f"the stage's {stage_steps} env steps")  # fmt: skip
+
+
 def check_study(study: Study) -> None:
     """Build every (task, method) model once on its first stage's env (small buffer), so that a setting the
     algorithm refuses fails here, before any run starts; and check that every stage collects whole episodes before
-    its first update (HER samples only from finished episodes)."""
+    its first update (HER samples only from finished episodes) and has room for the task's demonstrations."""
     for task in study.tasks.values():
         for method in study.methods.values():
             training = {**study.training_for(method), "buffer_size": 1_000}
             for number, stage in enumerate(task.stages_for(method), start=1):
                 env_id, kwargs = task.env(stage.n_objects)
                 env = gym.make(env_id, **kwargs)
-                needed = training["n_envs"] * env.unwrapped.max_episode_steps  # type: ignore[attr-defined]
+                episode_steps = env.unwrapped.max_episode_steps  # type: ignore[attr-defined]
                 env.close()
+                needed = training["n_envs"] * episode_steps
+                misfit = demonstrations_misfit(task, stage.steps, episode_steps)
+                if misfit is not None:
+                    raise StudyError(f"task {task.name}, method {method.name}, stage {number}: {misfit}")
                 if training["learning_starts"] < needed:
                     raise StudyError(
                         f"task {task.name}, method {method.name}, stage {number}: training.learning_starts "

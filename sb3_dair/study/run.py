@@ -47,7 +47,7 @@ from sb3_dair.study.checkpoint import (
     remove_checkpoints,
     save_checkpoint,
 )
-from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model
+from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model, demonstrations_misfit
 from sb3_dair.study.schema import RunSpec
 
 RESULT_FILE, FAILED_FILE, CHECKPOINT_FOLDER = "result.json", "failed.json", "checkpoint"
@@ -320,15 +320,12 @@ def _add_demonstrations(
     run: RunSpec, model: OffPolicyAlgorithm, stage_end: int, state: dict[str, Any], verbose: int
 ) -> None:
     """The task's scripted demonstrations into a stage's fresh replay buffer; their time counts as training."""
-    n_episodes = run.task.demonstrations
     episode_steps = model.get_env().envs[0].spec.max_episode_steps  # type: ignore[union-attr]
-    if model.num_timesteps + n_episodes * episode_steps > stage_end:
-        raise ValueError(
-            f"tasks.{run.task.name}.demonstrations: {n_episodes} episodes of {episode_steps} steps do not fit in the "
-            f"stage's {stage_end - model.num_timesteps} env steps"
-        )
+    misfit = demonstrations_misfit(run.task, stage_end - model.num_timesteps, episode_steps)
+    if misfit is not None:  # check_study refuses it before a grid starts; this guards a run started on its own
+        raise ValueError(misfit)
     started = time.time()
-    added = add_scripted_demonstrations(model, n_episodes)
+    added = add_scripted_demonstrations(model, run.task.demonstrations)
     state["train_seconds"] = float(state["train_seconds"]) + time.time() - started
     state["demonstrations"].append({"stage": state["stage"] + 1, **added})
     if verbose:
