@@ -53,7 +53,11 @@ def grads(module: th.nn.Module) -> list[th.Tensor]:
 @pytest.mark.parametrize("n_regions", [1, 3])
 @pytest.mark.parametrize("share_encoders", [False, True])
 def test_gradient_step_matches_reference(dair_coef, n_regions, share_encoders):
-    model = make_model(n_regions, share_encoders, dair_coef)
+    check_step_against_reference(make_model(n_regions, share_encoders, dair_coef), n_regions)
+
+
+def check_step_against_reference(model: SAC, n_regions: int) -> None:
+    """One ``_gradient_step`` of ``model`` gives the reference implementation's losses and gradients."""
     env = FakeEntityGoalEnv(n_agents=2, n_regions=n_regions)
     batch = random_batch(env, 64, np.random.default_rng(n_regions))
     policy = model.policy

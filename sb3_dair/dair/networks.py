@@ -158,6 +158,8 @@ class EntityAttentionNet(nn.Module):
 
     def global_index(self, n_regions: int, device: th.device) -> th.Tensor:
         """``(N, E)`` gather index from head ``i``'s entity order ``[i, others, regions]`` to the global one."""
+        if th.compiler.is_compiling():  # a constant of the graph; filling the cache would change the next guard
+            return _to_global_index(self.n_agents, n_regions).to(device)
         key = n_regions
         if key not in self._global_index_cache or self._global_index_cache[key].device != device:
             self._global_index_cache[key] = _to_global_index(self.n_agents, n_regions).to(device)
@@ -190,7 +192,9 @@ class EntityAttentionNet(nn.Module):
         query_back = query_back.view(k, n_agents, batch, self.embed_dim)
         others = self._encode_others(robots) if self.other_encoder is not None else None  # (K, N, B, N - 1, d)
         # Small batches (rollouts) stay eager: dispatch dominates there, and every new shape would compile again.
-        attend_fn = compiled_attend() if self.compile_attention and batch >= COMPILE_MIN_BATCH else attend
+        # Inside a compiled gradient step (SAC(compile=True)) the whole pass is compiled already.
+        use_compiled = self.compile_attention and batch >= COMPILE_MIN_BATCH and not th.compiler.is_compiling()
+        attend_fn = compiled_attend() if use_compiled else attend
         v, attn = attend_fn(own, query_back, others, encoded_regions, self.logit_scale)
         g = F.layer_norm(self.g(v.view(n_heads, batch, -1)), (self.embed_dim,))
         g = th.addcmul(self.norm_bias, g, self.norm_weight)

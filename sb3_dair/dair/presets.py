@@ -58,7 +58,9 @@ def paper_preset(**overrides: Any) -> dict[str, Any]:
 
 
 def cpu_preset(**overrides: Any) -> dict[str, Any]:
-    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, inputs x10, fused Adam.
+    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, inputs x10, fused Adam, and the
+    the gradient step compiled for ``learn`` calls of 20k updates or more (``compile="auto"``;
+    ``cpu_preset(compile=False)`` runs it eagerly).
 
     Meant for ``CPU_ENV_ID`` with ``cpu_env_kwargs()`` and ``CPU_N_ENVS`` = 4 parallel envs: two gradient steps per
     vectorised env step, i.e. one update per two transitions. Differences from the paper are deliberate, for speed:
@@ -78,6 +80,7 @@ def cpu_preset(**overrides: Any) -> dict[str, Any]:
         train_freq=1,
         gradient_steps=2,
         dair_coef=0.05,
+        compile="auto",
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=dict(HER_KWARGS),
         policy_kwargs=dict(

@@ -7,18 +7,29 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import stable_baselines3 as sb3
 import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import DictReplayBufferSamples, GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_dair.common.transfer import load_transferred
 from sb3_dair.common.utils import frozen
-from sb3_dair.dair.networks import dair_penalty
 from sb3_dair.dair.policies import DairPolicy
+from sb3_dair.dair.step import EAGER_PASSES, compiled_passes, planned_updates
 from sb3_dair.tools.task_record import RemembersTask
 from sb3_dair.validation import check_policy_class, check_sac_arguments
 
 SelfSAC = TypeVar("SelfSAC", bound="SAC")
+#: ``compile="auto"`` compiles the step of a ``learn`` call that will take at least this many gradient steps: at
+#: ~5-8 ms saved per step (CPU preset), about what a cold compile costs
+COMPILE_MIN_UPDATES = 20_000
+
+
+def check_compile(compile: object) -> bool | str:
+    """``compile`` if it is ``True``, ``False`` or ``"auto"``; ``TypeError`` otherwise."""
+    if not (isinstance(compile, bool) or compile == "auto"):
+        raise TypeError(f"compile must be True, False or 'auto', got {compile!r}")
+    return compile  # type: ignore[return-value]
 
 
 class SAC(RemembersTask, sb3.SAC):
@@ -42,6 +53,12 @@ class SAC(RemembersTask, sb3.SAC):
     :param dair_coef: weight ``lambda`` of the DAIR term in actor and critic losses (paper: 0.05)
     :param ent_coef: ``"auto"``/``"auto_<init>"`` (one learned temperature per agent) or a float (fixed, all agents)
     :param target_entropy: ``"auto"`` (``-dim(a_i)`` per agent) or a float used for every agent
+    :param compile: run the gradient step's forward and backward passes through ``torch.compile`` (the same maths
+        in another float order; 1.3-1.4x faster steps at the CPU preset on one thread, see docs/performance.md):
+        ``True``, ``False``, or ``"auto"`` (``cpu_preset()``'s): compiled for a ``learn`` call that will take at
+        least :data:`COMPILE_MIN_UPDATES` gradient steps, eager for shorter ones, where compiling (10-120 s once
+        per process and batch shape) cannot pay. Rollouts and evaluation always run eagerly. Saved with the model;
+        ``SAC.load(path, compile=False)`` overrides it. Needs a C++ compiler on CPU (triton on CUDA)
     :param kwargs: any other argument of :class:`stable_baselines3.SAC`
     """
 
@@ -59,6 +76,7 @@ class SAC(RemembersTask, sb3.SAC):
         dair_coef: float = 0.05,
         ent_coef: str | float = "auto",
         target_entropy: str | float = "auto",
+        compile: bool | str = False,
         **kwargs: Any,
     ) -> None:
         if kwargs.get("use_sde"):
@@ -67,6 +85,8 @@ class SAC(RemembersTask, sb3.SAC):
         check_sac_arguments(dair_coef, ent_coef, target_entropy, learning_rate=learning_rate, buffer_size=buffer_size,
                             batch_size=batch_size, gamma=gamma, **kwargs)  # fmt: skip
         self.dair_coef = float(dair_coef)
+        self.compile = check_compile(compile)
+        self._compile_this_learn = False
         super().__init__(
             policy,
             env,
@@ -109,6 +129,17 @@ class SAC(RemembersTask, sb3.SAC):
         else:
             self.ent_coef_tensor = th.full((n_agents,), float(self.ent_coef), device=self.device)
 
+    def _setup_learn(self, total_timesteps: int, *args: Any, **kwargs: Any) -> tuple[int, BaseCallback]:
+        total_timesteps, callback = super()._setup_learn(total_timesteps, *args, **kwargs)
+        remaining = total_timesteps - self.num_timesteps
+        self._compile_this_learn = planned_updates(self, remaining) >= COMPILE_MIN_UPDATES
+        return total_timesteps, callback
+
+    @property
+    def compiled_step(self) -> bool:
+        """Whether gradient steps run compiled now (``compile=True``, or ``"auto"`` in a long enough ``learn``)."""
+        return self._compile_this_learn if self.compile == "auto" else bool(self.compile)
+
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)
         optimizers = [self.actor.optimizer, self.critic.optimizer]
@@ -142,15 +173,17 @@ class SAC(RemembersTask, sb3.SAC):
                 self.logger.record(f"train/{key}_{i}", float(value))
 
     def _gradient_step(self, replay_data: DictReplayBufferSamples) -> dict[str, th.Tensor]:
-        """One update of temperatures, critics and actors on a replay batch (paper eqs. 1-8).
+        """One update of critics, actors and temperatures on a replay batch (paper eqs. 1-8).
 
         The policy's networks take their input as a tuple of tensors (``actor.tokens(obs)``: ``(robots, regions)``
         for the attention networks, the flattened state for the per-agent MLPs) and return ``attention=None`` when
-        they have none (then there is no DAIR term).
+        they have none (then there is no DAIR term). The differentiable passes are the functions of
+        :mod:`sb3_dair.dair.step`, compiled when :attr:`compiled_step`.
 
         :return: the detached per-agent values ``(N,)`` logged under ``train/`` (``ent_coef_loss`` with learned
             temperatures, ``dair_actor``/``dair_critic`` for networks with attention)
         """
+        passes = compiled_passes() if self.compiled_step else EAGER_PASSES
         discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
         actor, critic = self.actor, self.critic
         tokens = actor.tokens(replay_data.observations)
@@ -164,57 +197,38 @@ class SAC(RemembersTask, sb3.SAC):
         batch, device = tokens[0].shape[0], tokens[0].device
         noise, next_noise = actor.noise(batch, device), actor.noise(batch, device)
 
-        # Actor pass: per-agent actions, log-probabilities (B, N) and attention (B, N, E)
-        actions_pi, log_prob, actor_attention = actor.sample(*tokens, noise)
+        actions_pi, log_prob, actor_attention = passes.actor_pass(actor, tokens, noise)
+        # Per-agent temperatures (paper eq. 2), taken before their update, as in SB3
+        learned = self.ent_coef_optimizer is not None and self.log_ent_coef is not None
+        ent_coef = th.exp(self.log_ent_coef.detach()) if learned else self.ent_coef_tensor
 
-        # Per-agent temperatures (paper eq. 2)
-        logged: dict[str, th.Tensor] = {}
-        if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
-            ent_coef = th.exp(self.log_ent_coef.detach())
-            ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropies).detach()).mean(0)
-            self.ent_coef_optimizer.zero_grad()
-            ent_coef_loss.sum().backward()
-            self.ent_coef_optimizer.step()
-            logged.update(ent_coef=ent_coef, ent_coef_loss=ent_coef_loss.detach())
-        else:
-            ent_coef = self.ent_coef_tensor
-            logged.update(ent_coef=ent_coef)
-
-        # Soft Bellman targets per agent with the shared reward (paper eqs. 3-4)
-        with th.no_grad():
-            next_actions, next_log_prob, _ = actor.sample(*next_tokens, next_noise)
-            next_q = self.critic_target.q_values(*next_critic_tokens, next_actions)[0].min(dim=0).values  # (B, N)
-            next_q = next_q - ent_coef * next_log_prob
-            target_q = replay_data.rewards + (1 - replay_data.dones) * discounts * next_q
-
-        # Critic loss + DAIR on the critics' attention (paper eq. 7, right)
-        current_q, critic_attention = critic.q_values(*critic_tokens, replay_data.actions)  # (K, B, N), (K, B, N, E)
-        critic_losses = 0.5 * (current_q - target_q).square().mean(dim=1).sum(dim=0)  # (N,)
-        critic_loss = critic_losses.sum()
-        if critic_attention is not None:
-            dair_critic = dair_penalty(critic_attention).mean(dim=1).sum(dim=0)  # (N,), summed over twin critics
-            if self.dair_coef > 0:
-                critic_loss = critic_loss + self.dair_coef * dair_critic.sum()
+        critic_loss, critic_losses, dair_critic = passes.critic_objective(
+            actor, critic, self.critic_target, self.dair_coef, critic_tokens, next_tokens, next_critic_tokens,
+            next_noise, ent_coef, replay_data.actions, replay_data.rewards, replay_data.dones, discounts,
+        )  # fmt: skip
         critic.optimizer.zero_grad()
         critic_loss.backward()
         critic.optimizer.step()
 
-        # Actor loss + DAIR on the actor's attention (paper eqs. 1 and 7, left); no critic weight gradients
-        with frozen(critic):
-            min_q_pi = critic.q_values(*critic_tokens, actions_pi)[0].min(dim=0).values  # (B, N)
-        actor_losses = (ent_coef * log_prob - min_q_pi).mean(dim=0)  # (N,)
-        actor_loss = actor_losses.sum()
-        if actor_attention is not None:
-            dair_actor = dair_penalty(actor_attention).mean(dim=0)  # (N,)
-            if self.dair_coef > 0:
-                actor_loss = actor_loss + self.dair_coef * dair_actor.sum()
+        with frozen(critic):  # no critic weight gradients in the actor loss
+            loss, actor_losses, dair_actor, ent_coef_loss = passes.actor_objective(
+                critic, self.dair_coef, critic_tokens, actions_pi, log_prob, actor_attention, ent_coef,
+                self.log_ent_coef if learned else None, self.target_entropies,
+            )  # fmt: skip
         actor.optimizer.zero_grad()
-        actor_loss.backward()
+        if learned:
+            self.ent_coef_optimizer.zero_grad()
+        loss.backward()
         actor.optimizer.step()
+        if learned:
+            self.ent_coef_optimizer.step()
 
-        logged.update(actor_loss=actor_losses.detach(), critic_loss=critic_losses.detach())
-        if actor_attention is not None and critic_attention is not None:
-            logged.update(dair_actor=dair_actor.detach(), dair_critic=dair_critic.detach() / critic.n_critics)
+        logged = dict(ent_coef=ent_coef)
+        if ent_coef_loss is not None:
+            logged.update(ent_coef_loss=ent_coef_loss)
+        logged.update(actor_loss=actor_losses, critic_loss=critic_losses)
+        if dair_actor is not None and dair_critic is not None:
+            logged.update(dair_actor=dair_actor, dair_critic=dair_critic / critic.n_critics)
         return logged
 
     @classmethod
@@ -231,4 +245,4 @@ class SAC(RemembersTask, sb3.SAC):
         return self.policy.get_attention(observation, network=network, actions=actions)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "target_entropies"]
+        return [*super()._excluded_save_params(), "target_entropies", "_compile_this_learn"]
