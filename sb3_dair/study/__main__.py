@@ -5,8 +5,10 @@ python -m sb3_dair.study run studies/cpu_repro.yaml [--out DIR] [--address ray:/
 python -m sb3_dair.study report studies/cpu_repro.yaml [--out DIR]
 
 ``run`` validates the file and builds every (task, method) model once before any training starts, skips finished
-runs, resumes interrupted ones from their checkpoints, runs the rest on Ray (local unless ``--address`` or
-``RAY_ADDRESS`` is given) and writes the report. Running it again after an interruption picks up where it stopped.
+runs, resumes interrupted ones from their checkpoints (on a machine without them, from their committed slim
+checkpoints ``resume.ckpt``: a warm resume, see :mod:`sb3_dair.study.run`), runs the rest on Ray (local unless
+``--address`` or ``RAY_ADDRESS`` is given) and writes the report. Running it again after an interruption picks up
+where it stopped.
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 Each run is one Ray task (``num_cpus = resources.cpus_per_run``, one torch thread each by default), so a local Ray
 with ``resources.num_cpus`` CPUs runs that many side by side and a cluster runs as many as it has CPUs. Finished
-runs (``result.json``) are skipped before anything is submitted; unfinished ones resume from their checkpoints.
+runs (``result.json``) are skipped before anything is submitted; unfinished ones resume from their checkpoints (or
+warm, from their slim checkpoints, on a machine that lacks the full ones).
 Runs write their files themselves, so on a cluster ``output_dir`` must be on storage every node shares.
 """
 

@@ -27,7 +27,13 @@ ALGORITHM_CLASSES: dict[str, type[BaseAlgorithm]] = {
 
 
 def build_model(
-    method: Method, training: dict[str, Any], input_scale: float, env: GymEnv, seed: int, device: str = "cpu"
+    method: Method,
+    training: dict[str, Any],
+    input_scale: float,
+    env: GymEnv,
+    seed: int,
+    device: str = "cpu",
+    compile: bool = False,
 ) -> BaseAlgorithm:
     """A fresh model of ``method`` on ``env``.
 
@@ -42,6 +48,8 @@ def build_model(
     :param env: the (vectorised) training env
     :param seed: the run's seed
     :param device: torch device
+    :param compile: the compiled gradient step of :class:`sb3_dair.SAC` (DAIR, Attention, per-agent SAC+MLP; the
+        other algorithms have none)
     """
     settings = method.settings
     extractor_kwargs = dict(input_scale=input_scale)
@@ -65,10 +73,11 @@ def build_model(
     )
     if method.algo == "dair":
         policy_kwargs.update(embed_dim=settings["embed_dim"], share_encoders=settings["share_encoders"])
-        return SAC(DairPolicy, env, dair_coef=settings["dair_coef"], policy_kwargs=policy_kwargs, **common)
+        return SAC(DairPolicy, env, dair_coef=settings["dair_coef"], compile=compile, policy_kwargs=policy_kwargs,
+                   **common)  # fmt: skip
     policy_kwargs.update(net_arch=list(settings["net_arch"]))
     if method.algo == "per_agent_sac":
-        return SAC(PerAgentMlpPolicy, env, policy_kwargs=policy_kwargs, **common)
+        return SAC(PerAgentMlpPolicy, env, compile=compile, policy_kwargs=policy_kwargs, **common)
     policy_kwargs["features_extractor_class"] = ScaledCombinedExtractor
     if method.algo == "sac":
         model = sb3.SAC("MultiInputPolicy", env, policy_kwargs=policy_kwargs, **common)

@@ -12,6 +12,10 @@ Written into the output folder:
 - ``curves_<task>.png``: success, domination and conflict of the periodic evaluations against env steps, mean over
   seeds with a +- one standard deviation band; unfinished runs' curves so far as lines of their own.
 
+Runs with a warm resume (resumed on another machine from their slim checkpoint, the replay buffer refilled by the
+policy: :mod:`sb3_dair.study.run`) are marked: their method's name with a dagger in the tables, a footnote under the
+task's table saying which run resumed where, and a dotted vertical line at each warm resume's step on the curves.
+
 The confidence interval resamples runs with replacement within each (task, method) cell: the stratified bootstrap of
 rliable (Agarwal et al., 2021) for one task, computed with ``scipy.stats.bootstrap`` (rliable 1.2 does not import
 with pandas 3 / arch 8 here). With 3 seeds it is wide and coarse: read it as such.
@@ -24,7 +28,7 @@ import json
 import math
 from io import StringIO
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +37,9 @@ from sb3_dair.study.checkpoint import atomic_write_text
 from sb3_dair.study.planned_tests import PlannedTestResult, run_planned_tests
 from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, checkpoint_progress, is_finished
 from sb3_dair.study.schema import Study
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 LABELS = {
     "success_rate": "success",
@@ -43,6 +50,8 @@ LABELS = {
 }
 BOOTSTRAP_RESAMPLES = 10_000
 CURVE_METRICS = ("success_rate", "domination_rate", "conflict_rate")
+#: the mark of a method whose finished runs include a warm resume
+WARM_MARK = "†"
 PLANNED_TEST_COLUMNS = ("test", "task", "hypothesis", "seeds", "runs finished", "U", "p", "smallest possible p",
                         "level", "outcome")  # fmt: skip
 
@@ -117,10 +126,15 @@ def markdown_tables(study: Study, rows: list[dict[str, Any]]) -> str:
             counts = f"{len(finished)}/{len(runs)}"
             cells = [cell([row["final"][c] for row in finished], 1 if c == "finish_steps" else 2) for c in CRITERIA]
             minutes = cell([row["train_seconds"] / 60 for row in finished], 1)
-            lines.append("| " + " | ".join([method.name, counts, *cells, minutes]) + " |")
+            name = f"{method.name} {WARM_MARK}" if any(row.get("warm_resumes") for row in finished) else method.name
+            lines.append("| " + " | ".join([name, counts, *cells, minutes]) + " |")
         lines.append("")
         if problems:
             lines += ["Runs not finished (not in the means above): " + "; ".join(problems) + ".", ""]
+        warm = [_warm_resume_note(row, resume) for row in task_rows for resume in row.get("warm_resumes") or ()]
+        if warm:
+            lines += [f"{WARM_MARK} Warm resumes (no local checkpoint, e.g. a new machine: resumed from the slim "
+                      "checkpoint with an empty replay buffer): " + "; ".join(warm) + ".", ""]  # fmt: skip
         if task.transfer_n_objects:
             lines += _transfer_table(study, task, task_rows)
     if study.planned_tests:
@@ -135,10 +149,19 @@ def _not_finished(method: str, row: dict[str, Any], budget: int) -> str:
     elif row["status"] == "unfinished":
         curve = row["curve"]
         last = f"; last learning-curve success {curve[-1]['success_rate']:.2f}" if curve else ""
-        detail = f"checkpoint at {row['num_timesteps']} of {budget} env steps{last}"
+        slim = row.get("checkpoint") == "slim"
+        where = f"{'slim ' if slim else ''}checkpoint at {row['num_timesteps']} of {budget} env steps"
+        detail = f"{where}{', to resume warm' if slim else ''}{last}"
     else:
         detail = ""
     return f"{method} seed {row['seed']}: {row['status']}" + (f" ({detail})" if detail else "")
+
+
+def _warm_resume_note(row: dict[str, Any], resume: dict[str, Any]) -> str:
+    """``method seed k (status) at S env steps, ...`` for the warm-resume footnote of a task's table."""
+    refill = resume.get("refill_steps", 0)
+    how = f"replay buffer refilled by the policy for {refill} env steps" if refill else "no training left"
+    return f"{row['method']} seed {row['seed']} ({row['status']}) at {resume['step']} env steps, {how}"
 
 
 def planned_tests_markdown(results: list[PlannedTestResult]) -> list[str]:
@@ -230,26 +253,60 @@ def plot_curves(study: Study, rows: list[dict[str, Any]], output_dir: Path) -> l
         groups = curve_groups(study, rows, task.name)
         if groups:
             path = output_dir / f"curves_{task.name}.png"
-            plot_learning_curves(groups, path, metrics=CURVE_METRICS, title=f"{study.name}: {task.name}")
+            figure = plot_learning_curves(groups, None, metrics=CURVE_METRICS, title=f"{study.name}: {task.name}")
+            _mark_warm_resumes(figure, list(groups), warm_resume_marks(study, rows, task.name))
+            figure.savefig(path, dpi=100)
             paths.append(path)
     return paths
 
 
-def curve_groups(study: Study, rows: list[dict[str, Any]], task: str) -> dict[str, list[dict[str, np.ndarray]]]:
-    """The lines of a task's learning-curve plot: ``label -> one curve per seed``, each method's finished runs under
-    its name, its unfinished runs (their checkpoints' curves) as ``<method>, unfinished``, never averaged with
-    finished ones; runs without a curve point are left out."""
+def _curve_runs(study: Study, rows: list[dict[str, Any]], task: str) -> dict[str, list[dict[str, Any]]]:
+    """The runs under each line of a task's learning-curve plot: each method's finished runs under its name, its
+    unfinished runs (their checkpoints' curves) as ``<method>, unfinished``; runs without a curve point left out."""
     groups = {}
     for method in study.methods.values():
         for status, label in (("finished", method.name), ("unfinished", f"{method.name}, unfinished")):
-            seeds = [
-                _curve_arrays(row["curve"])
+            runs = [
+                row
                 for row in rows
                 if (row["task"], row["method"], row["status"]) == (task, method.name, status) and row.get("curve")
             ]
-            if seeds:
-                groups[label] = seeds
+            if runs:
+                groups[label] = runs
     return groups
+
+
+def curve_groups(study: Study, rows: list[dict[str, Any]], task: str) -> dict[str, list[dict[str, np.ndarray]]]:
+    """The lines of a task's learning-curve plot: ``label -> one curve per seed`` (see :func:`_curve_runs`), so
+    that unfinished runs are never averaged with finished ones."""
+    return {
+        label: [_curve_arrays(row["curve"]) for row in runs] for label, runs in _curve_runs(study, rows, task).items()
+    }
+
+
+def warm_resume_marks(study: Study, rows: list[dict[str, Any]], task: str) -> dict[str, list[int]]:
+    """``label -> env steps of its runs' warm resumes``, for the lines of :func:`curve_groups` that have any."""
+    marks = {
+        label: [resume["step"] for row in runs for resume in row.get("warm_resumes") or ()]
+        for label, runs in _curve_runs(study, rows, task).items()
+    }
+    return {label: steps for label, steps in marks.items() if steps}
+
+
+def _mark_warm_resumes(figure: Figure, labels: list[str], marks: dict[str, list[int]]) -> None:
+    """A dotted vertical line in every panel at each warm resume, in its line's colour (``plot_learning_curves``
+    colours the ``labels`` C0, C1, ... in order), and a legend entry for them."""
+    if not marks:
+        return
+    from matplotlib.lines import Line2D
+
+    for ax in figure.axes:
+        for color, label in enumerate(labels):
+            for step in marks.get(label, ()):
+                ax.axvline(step, color=f"C{color}", linestyle=":", linewidth=1.2)
+    handles, names = figure.axes[0].get_legend_handles_labels()
+    proxy = Line2D([], [], color="grey", linestyle=":", linewidth=1.2)
+    figure.axes[0].legend([*handles, proxy], [*names, f"warm resume {WARM_MARK}"], fontsize=8)
 
 
 def _curve_arrays(curve: list[dict[str, Any]]) -> dict[str, np.ndarray]:

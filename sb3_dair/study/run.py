@@ -12,7 +12,17 @@ Files of a run (``<output_dir>/runs/<task>/<method>/seed<k>/``)::
     model.zip          the final model (no replay buffer): ``python -m sb3_dair evaluate model.zip ...``
     stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum)
     checkpoint/        the resumable checkpoint of an unfinished run (model, replay buffer, state), see
-                       :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes
+                       :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes; never committed
+    resume.ckpt        the slim checkpoint of an unfinished run (no replay buffer, ~1.2 MB), written with every
+                       checkpoint, see :mod:`sb3_dair.study.slim_checkpoint`; committed with the results, so that a
+                       new machine resumes the run warm; deleted when the run finishes
+
+A run resumes from ``checkpoint/`` when it is there (the same machine: exactly, replay buffer included), else from
+``resume.ckpt`` (a new machine): a *warm resume*. The model is built from the study settings and gets the slim
+checkpoint's weights, optimiser states, temperatures, counters and random generators; its replay buffer starts
+empty and is refilled by the current policy for ``learning_starts`` env steps without gradient updates (those steps
+are env samples like any other: they count in ``num_timesteps`` and the budget), then training goes on.
+``result.json`` lists every warm resume in ``warm_resumes``.
 """
 
 from __future__ import annotations
@@ -49,6 +59,7 @@ from sb3_dair.study.checkpoint import (
 )
 from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model, demonstrations_misfit
 from sb3_dair.study.schema import RunSpec
+from sb3_dair.study.slim_checkpoint import SLIM_FILE, load_slim_checkpoint, read_slim_state, save_slim_checkpoint
 
 RESULT_FILE, FAILED_FILE, CHECKPOINT_FOLDER = "result.json", "failed.json", "checkpoint"
 CURVE_COLUMNS = (
@@ -85,28 +96,37 @@ class AnyObjectCountPredictor:
 class StudyCallback(BaseCallback):
     """Periodic deterministic evaluations on the target task, progress lines and checkpoints during ``learn``.
 
+    One callback serves every ``learn`` call of a stage (a warm resume's refill, then training): the next evaluation
+    and checkpoint are due at the same steps across them.
+
     :param run: the run
     :param state: the run state (learning curve, stage, resumes, train time), updated in place and checkpointed
     :param eval_env: the target task's env
-    :param checkpoint_folder: where checkpoints go
+    :param folder: the run's folder, where both checkpoints go (:func:`save_checkpoints`)
     :param verbose: print a progress line after every evaluation
     """
 
-    def __init__(
-        self, run: RunSpec, state: dict[str, Any], eval_env: gym.Env, checkpoint_folder: Path, verbose: int = 1
-    ) -> None:
+    def __init__(self, run: RunSpec, state: dict[str, Any], eval_env: gym.Env, folder: Path, verbose: int = 1) -> None:
         super().__init__(verbose)
-        self.run, self.state, self.eval_env, self.checkpoint_folder = run, state, eval_env, checkpoint_folder
-        self.evaluation = run.study.evaluation
+        self.run, self.state, self.eval_env, self.folder = run, state, eval_env, folder
+        self.evaluation = run.evaluation
         self.started = time.time()
         self.train_seconds_before = float(state.get("train_seconds", 0.0))
+        self.next_eval: int | None = None
+        self.next_checkpoint = 0
+        #: off while a warm resume refills the replay buffer: its checkpoint would record gradient_steps = 0
+        self.checkpoints = True
 
     def _on_training_start(self) -> None:
         steps = self.model.num_timesteps
-        self.next_eval = _next_multiple(steps, self.evaluation["curve_every"])
-        self.next_checkpoint = _next_multiple(steps, self.run.study.checkpoint_every)
+        if self.next_eval is None:  # the stage's first learn call
+            self.next_eval = _next_multiple(steps, self.evaluation["curve_every"])
+            self.next_checkpoint = _next_multiple(steps, self.run.checkpoint_every)
         self.started = time.time()
         self.train_seconds_before = float(self.state.get("train_seconds", 0.0))
+
+    def _on_training_end(self) -> None:
+        self.state["train_seconds"] = self.train_seconds()  # where the stage's next learn call goes on
 
     def train_seconds(self) -> float:
         return self.train_seconds_before + time.time() - self.started
@@ -118,11 +138,12 @@ class StudyCallback(BaseCallback):
         # Here, not in _on_step: SB3 calls _on_step before it stores the step's transitions, so a checkpoint written
         # there would count one vectorised step more than its replay buffer holds.
         steps = self.model.num_timesteps
+        assert self.next_eval is not None
         if steps >= self.next_eval:
             self.next_eval = _next_multiple(steps, self.evaluation["curve_every"])
             self.evaluate()
-        if steps >= self.next_checkpoint:
-            self.next_checkpoint = _next_multiple(steps, self.run.study.checkpoint_every)
+        if self.checkpoints and steps >= self.next_checkpoint:
+            self.next_checkpoint = _next_multiple(steps, self.run.checkpoint_every)
             self.checkpoint()
 
     def evaluate(self) -> dict[str, Any]:
@@ -151,7 +172,14 @@ class StudyCallback(BaseCallback):
 
     def checkpoint(self) -> None:
         self.state["train_seconds"] = self.train_seconds()
-        save_checkpoint(self.model, self.checkpoint_folder, self.state)
+        save_checkpoints(self.model, self.folder, self.state)
+
+
+def save_checkpoints(model: BaseAlgorithm, folder: Path, state: dict[str, Any]) -> None:
+    """Both checkpoints of a run in its ``folder``: the full one (replay buffer included) for this machine and the
+    slim one that is committed for another."""
+    save_checkpoint(model, folder / CHECKPOINT_FOLDER, state)
+    save_slim_checkpoint(model, folder / SLIM_FILE, state)
 
 
 def _next_multiple(steps: int, every: int) -> int:
@@ -213,21 +241,25 @@ def is_finished(run: RunSpec, output_dir: str | Path) -> bool:
 
 
 def checkpoint_progress(run: RunSpec, output_dir: str | Path) -> dict[str, Any] | None:
-    """How far an interrupted run got, from its checkpoint: ``status`` ``"unfinished"`` with ``num_timesteps``,
-    ``train_seconds`` and the learning ``curve`` so far; ``"stale"`` for a checkpoint of other settings (the run
-    would refuse it); ``None`` without a checkpoint. An unreadable checkpoint is ``"unfinished"`` with the
-    ``error`` that resuming it would raise."""
-    folder = run.directory(output_dir) / CHECKPOINT_FOLDER
+    """How far an interrupted run got, from its checkpoint (else its slim checkpoint, ``"checkpoint": "slim"``: it
+    would resume warm): ``status`` ``"unfinished"`` with ``num_timesteps``, ``train_seconds``, the learning
+    ``curve`` so far and its ``warm_resumes``; ``"stale"`` for a checkpoint of other settings (the run would refuse
+    it); ``None`` without a checkpoint. An unreadable checkpoint is ``"unfinished"`` with the ``error`` that
+    resuming it would raise."""
+    folder = run.directory(output_dir)
     try:
-        state = read_checkpoint(folder)
-    except (OSError, ValueError) as error:  # a checkpoint directory or JSON gone missing or broken
+        state, kind = read_checkpoint(folder / CHECKPOINT_FOLDER), "full"
+        if state is None:
+            state, kind = read_slim_state(folder / SLIM_FILE), "slim"
+    except (OSError, ValueError) as error:  # a checkpoint directory, JSON or archive gone missing or broken
         return {"status": "unfinished", "error": f"checkpoint unreadable: {error}"}
     if state is None:
         return None
     if state.get("run_settings") != _comparable(run.settings()):
         return {"status": "stale", "error": "its checkpoint was made with other settings"}
     progress = {key: state[key] for key in ("num_timesteps", "train_seconds", "curve")}
-    return {"status": "unfinished", **progress}
+    return {"status": "unfinished", **progress, "warm_resumes": state.get("warm_resumes", []),
+            **({"checkpoint": "slim"} if kind == "slim" else {})}  # fmt: skip
 
 
 def execute_run(
@@ -252,7 +284,7 @@ def execute_run(
     folder.mkdir(parents=True, exist_ok=True)
     study, task, method = run.study, run.task, run.method
     th.set_num_threads(study.resources["torch_threads"])
-    training = study.training_for(method)
+    training = run.training
     device = study.resources["device"]
     algorithm = ALGORITHM_CLASSES[method.algo]
     stages = task.stages_for(method)
@@ -261,28 +293,39 @@ def execute_run(
     eval_env_id, eval_kwargs = task.env()
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
-    saved = read_checkpoint(checkpoint_folder)
+    # This machine's checkpoint (replay buffer included) if there is one, else the committed slim one (a new machine)
+    full = read_checkpoint(checkpoint_folder)
+    slim_path = folder / SLIM_FILE
+    saved = full if full is not None else read_slim_state(slim_path)
+    warm = full is None and saved is not None
     if saved is not None:
-        check_settings(run, saved.get("run_settings"), checkpoint_folder)
+        check_settings(run, saved.get("run_settings"), slim_path if warm else checkpoint_folder)
     if verbose:
-        where = "from scratch" if saved is None else f"from its checkpoint at {saved['num_timesteps']} steps"
+        source = SLIM_FILE if warm else "checkpoint"
+        where = "from scratch" if saved is None else f"from its {source} at {saved['num_timesteps']} steps"
         print(f"[{run.key}] starting {where}: {len(stages)} stage(s), {task.budget} env steps", flush=True)
-    state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "train_seconds": 0.0,
-                             "run_settings": _comparable(run.settings())}  # fmt: skip
+    state: dict[str, Any] = {"stage": 0, "stage_complete": False, "curve": [], "resumes": [], "warm_resumes": [],
+                             "train_seconds": 0.0, "run_settings": _comparable(run.settings())}  # fmt: skip
     if task.demonstrations:  # absent otherwise, as in the runs recorded before demonstrations existed
         state["demonstrations"] = []
-    if saved is not None:
-        state = {key: saved[key] for key in state}
+    if saved is not None:  # checkpoints written before warm resumes existed have no warm_resumes
+        state = {key: saved.get(key, value) for key, value in state.items()}
     model: BaseAlgorithm | None = None
+    refill = 0
     first = state["stage"] + (1 if state["stage_complete"] else 0)
     if saved is not None and state["stage_complete"] and first == len(stages):
-        model, _ = load_checkpoint(
-            algorithm, checkpoint_folder, _make_env(run, stages[-1].n_objects, 1, run.seed), device=device
-        )
+        env = _make_env(run, stages[-1].n_objects, 1, run.seed)
+        if warm:
+            model, _ = _warm_resume(run, env, slim_path, state, verbose)
+        else:
+            model, _ = load_checkpoint(algorithm, checkpoint_folder, env, device=device)
     for index in range(first, len(stages)):
         stage = stages[index]
         env = _make_env(run, stage.n_objects, training["n_envs"], run.seed + 1000 * index)
-        if saved is not None and index == state["stage"] and not state["stage_complete"]:
+        resumed = saved is not None and index == state["stage"] and not state["stage_complete"]
+        if resumed and warm:
+            model, refill = _warm_resume(run, env, slim_path, state, verbose)
+        elif resumed:
             model, _ = load_checkpoint(algorithm, checkpoint_folder, env, device=device)
             buffer_size = model.replay_buffer.size() if isinstance(model, OffPolicyAlgorithm) else 0  # type: ignore[union-attr]
             state["resumes"].append({"num_timesteps": int(model.num_timesteps), "replay_buffer_size": int(buffer_size)})
@@ -291,7 +334,8 @@ def execute_run(
                 print(f"[{run.key}] resumed at {model.num_timesteps} steps, {buffer_size * n_envs} transitions "
                       f"buffered ({buffer_size} per env)", flush=True)  # fmt: skip
         elif index == 0:
-            model = build_model(method, training, study.input_scale, env, run.seed, device=device)
+            model = build_model(method, training, study.input_scale, env, run.seed, device=device,
+                                compile=study.resources["compile"])  # fmt: skip
         else:
             from sb3_dair.dair.transfer import transfer
 
@@ -303,17 +347,65 @@ def execute_run(
         state.update(stage=index, stage_complete=False)
         if task.demonstrations and not (saved is not None and index == saved["stage"]):
             _add_demonstrations(run, model, stage_ends[index], state, verbose)  # type: ignore[arg-type]
-        callback = StudyCallback(run, state, eval_env, checkpoint_folder, verbose)
+        callback = StudyCallback(run, state, eval_env, folder, verbose)
+        if resumed and refill > 0:
+            _refill(model, min(refill, stage_ends[index] - model.num_timesteps), callback, callbacks)  # type: ignore[arg-type]
         remaining = int(stage_ends[index] - model.num_timesteps)
         if remaining > 0:
             model.learn(remaining, callback=[callback, *callbacks], reset_num_timesteps=False)
         state.update(stage_complete=True, train_seconds=callback.train_seconds())
         if index + 1 < len(stages):  # the next stage starts from it; the last stage's model is model.zip
             atomic_save_model(model, folder / f"stage{index + 1}.zip")
-        save_checkpoint(model, checkpoint_folder, state)
+        save_checkpoints(model, folder, state)
         env.close()
     assert model is not None
     return _finish(run, folder, model, state, eval_env, verbose)
+
+
+def _warm_resume(run: RunSpec, env: Any, path: Path, state: dict[str, Any], verbose: int) -> tuple[BaseAlgorithm, int]:
+    """The run's model built from the study settings on ``env`` and loaded from its slim checkpoint at ``path`` (no
+    local checkpoint: a new machine), the warm resume recorded in ``state``; returns the model and the env steps
+    its empty replay buffer is to be refilled with before updates go on (``learning_starts``; 0 when training had
+    finished)."""
+    training = run.training
+    device = run.study.resources["device"]
+    model = build_model(run.method, training, run.study.input_scale, env, run.seed, device=device,
+                        compile=run.study.resources["compile"])  # fmt: skip
+    load_slim_checkpoint(model, path)
+    steps = int(model.num_timesteps)
+    refill = 0 if state["stage_complete"] else training["learning_starts"]
+    if refill:
+        reason = (f"no local checkpoint (new machine): resumed from {SLIM_FILE}, replay buffer refilled by the policy "
+                  f"for {refill} env steps (counted in the budget) before gradient updates went on")  # fmt: skip
+        if steps < model.learning_starts:  # type: ignore[attr-defined]
+            reason += f"; random actions until step {model.learning_starts}, the stage's warm-up, as planned"  # type: ignore[attr-defined]
+        if run.task.demonstrations:  # they count in the budget once
+            reason += "; the stage's scripted demonstrations, lost with the replay buffer, are not repeated"
+    else:
+        reason = f"no local checkpoint (new machine): training had finished; the final model is {SLIM_FILE}'s"
+    record = {"step": steps, "n_updates": int(model._n_updates), "refill_steps": refill, "reason": reason}
+    state["warm_resumes"].append(record)
+    if verbose:
+        print(f"[{run.key}] warm resume at {steps} steps: {reason}", flush=True)
+    return model, refill
+
+
+def _refill(model: OffPolicyAlgorithm, steps: int, callback: StudyCallback, callbacks: Sequence[BaseCallback]) -> None:
+    """``steps`` env steps of the current policy into the replay buffer, without gradient updates (a warm resume).
+
+    SB3 acts with the policy from ``learning_starts`` on (the rebuilt model has the stage's, which the run has passed
+    unless it stopped in the stage's random warm-up) and makes ``gradient_steps`` updates per rollout after it: with
+    ``gradient_steps`` set to 0 for the refill, it collects with the policy and updates nothing. No checkpoint is
+    written meanwhile (it would keep ``gradient_steps = 0``); the evaluations due go on.
+    """
+    if steps <= 0:
+        return
+    gradient_steps = model.gradient_steps
+    model.gradient_steps, callback.checkpoints = 0, False
+    try:
+        model.learn(steps, callback=[callback, *callbacks], reset_num_timesteps=False)
+    finally:
+        model.gradient_steps, callback.checkpoints = gradient_steps, True
 
 
 def _add_demonstrations(
@@ -338,7 +430,7 @@ def _finish(
 ) -> dict[str, Any]:
     """Final and transfer evaluations, the run's files, and the removal of its checkpoint."""
     study, task, method = run.study, run.task, run.method
-    evaluation = study.evaluation
+    evaluation = run.evaluation
     protocol = dict(
         n_episodes=evaluation["episodes"], seed=evaluation["seed"], deterministic=evaluation["deterministic"]
     )
@@ -368,17 +460,19 @@ def _finish(
         "env_id": env_id,
         "env_kwargs": env_kwargs,
         "settings": method.settings,
-        "training": study.training_for(method),
+        "training": run.training,
         "input_scale": study.input_scale,
         "budget": task.budget,
         "stages": [{"n_objects": s.n_objects, "steps": s.steps} for s in task.stages_for(method)],
         "num_timesteps": int(model.num_timesteps),
         "train_seconds": round(float(state["train_seconds"]), 1),
+        "compile": study.resources["compile"],  # how the steps ran (SAC(compile=...)); absent in earlier runs
         "evaluation_protocol": evaluation,
         "final": final,
         "transfer": transfer,
         "curve": state["curve"],
         "resumes": state["resumes"],
+        "warm_resumes": state["warm_resumes"],
         **({"demonstrations": state["demonstrations"]} if "demonstrations" in state else {}),
         "system": system_info(),  # of the machine that finished the run (resumes may have run elsewhere)
     }
@@ -390,7 +484,8 @@ def _finish(
     if verbose:
         print(f"[{run.key}] finished: success {final['success_rate']:.2f} ({final['episodes']} episodes)", flush=True)
     (folder / FAILED_FILE).unlink(missing_ok=True)
-    remove_checkpoints(folder / "checkpoint")
+    remove_checkpoints(folder / CHECKPOINT_FOLDER)
+    (folder / SLIM_FILE).unlink(missing_ok=True)
     eval_env.close()
     return result
 

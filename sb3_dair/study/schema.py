@@ -69,6 +69,12 @@ def _bool(value: Any) -> bool:
     return value
 
 
+def _bool_or_auto(value: Any) -> bool | str:
+    if not (isinstance(value, bool) or value == "auto"):
+        raise ValueError(f"must be true, false or auto, got {value!r}")
+    return value
+
+
 def _choice(*choices: str) -> Callable[[Any], str]:
     def check(value: Any) -> str:
         if value not in choices:
@@ -114,6 +120,10 @@ TRAINING_FIELDS: dict[str, Callable[[Any], Any]] = {
     "her_n_sampled_goal": _int(0),
     "fused_adam": _bool,
 }
+#: the training keys a task may set (its ``training`` block): its update schedule. A task's budget counts env samples,
+#: so two tasks that differ only in their schedule (updates per sample, and the buffer that holds as many samples)
+#: compare schedules at equal updates; everything else is a method's or the study's.
+SCHEDULE_FIELDS = ("buffer_size", "train_freq", "gradient_steps")
 TRAINING_DEFAULTS: dict[str, Any] = dict(
     n_envs=4,
     learning_rate=1e-3,
@@ -145,6 +155,9 @@ RESOURCES_FIELDS: dict[str, tuple[Callable[[Any], Any], Any]] = {
     "torch_threads": (_int(1), 1),
     "gpus_per_run": (_float(0), 0.0),
     "device": (_choice("cpu", "cuda", "auto"), "cpu"),
+    # How the step runs, not what it computes (the same maths in another float order, as with torch_threads): not
+    # part of a run's settings, so runs recorded before it existed resume and count as they are.
+    "compile": (_bool_or_auto, "auto"),
 }
 EVALUATION_FIELDS: dict[str, tuple[Callable[[Any], Any], Any]] = {
     "episodes": (_int(1), 50),
@@ -187,7 +200,11 @@ class Task:
     configuration's training reward (``None``: keep it); success, and so every criterion, does not depend on it.
     ``demonstrations`` episodes of the task's scripted two-robot controller start each stage's replay buffer
     (:func:`~sb3_dair.common.demonstrations.add_scripted_demonstrations`); their env steps count in the stage's
-    budget. The paper uses none (``0``, the default).
+    budget. The paper uses none (``0``, the default). ``training`` sets the task's update schedule
+    (:data:`SCHEDULE_FIELDS`, over the study's training settings; a method may not set the same keys), and
+    ``curve_every`` and ``checkpoint_every`` its env steps between learning-curve points and between checkpoints
+    (``None``: the study's), so that a schedule with more samples per update gets its points and checkpoints at the
+    same updates and minutes.
     """
 
     name: str
@@ -198,6 +215,9 @@ class Task:
     transfer_n_objects: tuple[int, ...]
     reward_type: str | None = None
     demonstrations: int = 0
+    training: dict[str, Any] = dataclasses.field(default_factory=dict)
+    curve_every: int | None = None
+    checkpoint_every: int | None = None
 
     def env(self, n_objects: int | None = None) -> tuple[str, dict[str, Any]]:
         """Env ID and ``gym.make`` kwargs, with ``n_objects`` objects (default: the task's)."""
@@ -258,6 +278,8 @@ class Study:
         ]
 
     def training_for(self, method: Method) -> dict[str, Any]:
+        """The study's training settings with ``method``'s overrides; a run's also have its task's schedule
+        (:attr:`RunSpec.training`), which changes no check made on a model built with these."""
         return {**self.training, **method.training}
 
 
@@ -277,6 +299,23 @@ class RunSpec:
     def directory(self, output_dir: str | Path) -> Path:
         return Path(output_dir) / "runs" / self.task.name / self.method.name / f"seed{self.seed}"
 
+    @property
+    def training(self) -> dict[str, Any]:
+        """The run's training settings: the study's, with the task's schedule and the method's overrides."""
+        return {**self.study.training, **self.task.training, **self.method.training}
+
+    @property
+    def evaluation(self) -> dict[str, Any]:
+        """The run's evaluation protocol: the study's, with the task's ``curve_every`` if it has one."""
+        if self.task.curve_every is None:
+            return self.study.evaluation
+        return {**self.study.evaluation, "curve_every": self.task.curve_every}
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Env steps between the run's checkpoints: its task's, else the study's."""
+        return self.study.checkpoint_every if self.task.checkpoint_every is None else self.task.checkpoint_every
+
     def settings(self) -> dict[str, Any]:
         """Everything the run's result depends on (JSON-like): stored with its checkpoints and result, so that a
         run is never resumed or skipped under settings that changed since it started."""
@@ -290,9 +329,9 @@ class RunSpec:
             "task": {key: task[key] for key in task_keys},
             "algo": self.method.algo,
             "method": self.method.settings,
-            "training": self.study.training_for(self.method),
+            "training": self.training,
             "input_scale": self.study.input_scale,
-            "evaluation": self.study.evaluation,
+            "evaluation": self.evaluation,
             "seed": self.seed,
         }
 
@@ -385,6 +424,9 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
         checker.problems.append("tasks: must declare at least one task")
     for task in tasks.values():
         for method in methods.values():
+            for key in sorted(task.training.keys() & method.training.keys()):
+                checker.problems.append(f"tasks.{task.name}.training.{key}: method {method.name!r} sets it too "
+                                        f"(methods.{method.name}.training.{key}): set it in one place")  # fmt: skip
             n_envs = {**training, **method.training}["n_envs"]
             if task.demonstrations and n_envs and task.demonstrations % n_envs:
                 checker.problems.append(
@@ -448,8 +490,15 @@ def _parse_planned_test(
 
 
 def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) -> Task | None:
-    allowed = {"config", "n_objects", "budget", "curriculum", "transfer_n_objects", "reward_type", "demonstrations"}
+    allowed = {"config", "n_objects", "budget", "curriculum", "transfer_n_objects", "reward_type", "demonstrations",
+               "training", "curve_every", "checkpoint_every"}  # fmt: skip
     checker.unknown(block, allowed, path)
+    schedule = checker.mapping(block.get("training"), f"{path}.training")
+    checker.unknown(schedule, SCHEDULE_FIELDS, f"{path}.training")
+    training = {key: checker.value(value, TRAINING_FIELDS[key], f"{path}.training.{key}")
+                for key, value in schedule.items() if key in SCHEDULE_FIELDS}  # fmt: skip
+    curve_every, checkpoint_every = (checker.value(block[key], _int(1), f"{path}.{key}") if key in block else None
+                                     for key in ("curve_every", "checkpoint_every"))  # fmt: skip
     config = checker.value(block.get("config"), _choice(*CONFIGS), f"{path}.config")
     reward_type = None
     if "reward_type" in block:
@@ -493,7 +542,8 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
         checker.problems.append(f"{path}.transfer_n_objects: configuration {config!r} has a fixed number of objects")
     if config is None or budget is None:
         return None
-    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer), reward_type, demonstrations or 0)
+    return Task(name, config, n_objects, budget, tuple(stages), tuple(transfer), reward_type, demonstrations or 0,
+                training, curve_every, checkpoint_every)  # fmt: skip
 
 
 #: blocks that a study which ``extends`` another merges key by key; its other keys replace the other study's
