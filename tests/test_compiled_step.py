@@ -13,6 +13,9 @@ from sb3_dair import SAC, DairPolicy, PerAgentMlpPolicy, cpu_preset, transfer
 from sb3_dair.common.testing import FakeEntityGoalEnv
 from sb3_dair.dair.step import planned_updates
 
+#: CUDA too where there is a GPU (benchmarks/gpu_check.sh runs these tests there)
+DEVICES = ["cpu", *(["cuda"] if th.cuda.is_available() else [])]
+
 
 def compiled_graphs() -> int:
     """Graphs dynamo has compiled in this process so far."""
@@ -35,26 +38,29 @@ def as_float64(model: SAC) -> SAC:
     return model
 
 
-def float64_batch(batch: DictReplayBufferSamples) -> DictReplayBufferSamples:
+def float64_batch(batch: DictReplayBufferSamples, device: str) -> DictReplayBufferSamples:
     def double(value):
         if value is None:  # no n-step discounts
             return None
-        return {k: v.double() for k, v in value.items()} if isinstance(value, dict) else value.double()
+        if isinstance(value, dict):
+            return {k: v.to(device, th.float64) for k, v in value.items()}
+        return value.to(device, th.float64)
 
     return DictReplayBufferSamples(*(double(value) for value in batch))
 
 
+@pytest.mark.parametrize("device", DEVICES)
 @pytest.mark.parametrize("policy", [DairPolicy, PerAgentMlpPolicy])
-def test_compiled_step_equals_eager_in_float64(policy):
+def test_compiled_step_equals_eager_in_float64(policy, device):
     env = FakeEntityGoalEnv(n_agents=2, n_regions=2)
     generator = np.random.default_rng(0)
-    batches = [float64_batch(random_batch(env, 64, generator)) for _ in range(10)]
+    batches = [float64_batch(random_batch(env, 64, generator), device) for _ in range(10)]
 
     policy_kwargs = dict(embed_dim=16) if policy is DairPolicy else dict(net_arch=[32, 32])
 
     def run(compile: bool) -> tuple[dict[str, th.Tensor], SAC, list[dict[str, th.Tensor]]]:
         model = as_float64(SAC(policy, env, learning_starts=0, buffer_size=100, seed=1, compile=compile,
-                               learning_rate=1e-3, policy_kwargs=policy_kwargs))  # fmt: skip
+                               learning_rate=1e-3, policy_kwargs=policy_kwargs, device=device))  # fmt: skip
         initial = {name: value.clone() for name, value in model.policy.state_dict().items()}
         th.manual_seed(5)
         return initial, model, [model._gradient_step(batch) for batch in batches]
@@ -134,3 +140,9 @@ def test_auto_compiles_long_learn_calls_only():
     assert not model.compiled_step  # 200 updates: eager
     model._setup_learn(12_000)
     assert model.compiled_step
+    mlp = SAC(PerAgentMlpPolicy, env, seed=0, compile="auto", learning_starts=1_000, gradient_steps=2,
+              policy_kwargs=dict(net_arch=[8]))  # fmt: skip
+    mlp._setup_learn(12_000)
+    assert not mlp.compiled_step  # measured slower compiled: auto leaves it eager
+    mlp.compile = True
+    assert mlp.compiled_step

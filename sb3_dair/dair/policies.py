@@ -269,6 +269,9 @@ class DairPolicy(BasePolicy):
     #: the networks :meth:`make_actor` / :meth:`make_critic` build (subclasses with other networks set their own)
     actor_class: ClassVar[type[BasePolicy]] = DairActor
     critic_class: ClassVar[type[BaseModel]] = DairCritic
+    #: whether ``SAC(compile="auto")`` compiles this policy's gradient step: it pays where the step is dominated by
+    #: the attention's elementwise passes, which compiling fuses (1.36x at the CPU preset, docs/performance.md)
+    compiled_step_pays: ClassVar[bool] = True
 
     def __init__(
         self,

@@ -58,7 +58,7 @@ def paper_preset(**overrides: Any) -> dict[str, Any]:
 
 
 def cpu_preset(**overrides: Any) -> dict[str, Any]:
-    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, inputs x10, fused Adam, and the
+    """Small, fast setting for CPUs: 64-d encoders, batch 256, lr 1e-3, tau 0.05, inputs x10, fused Adam, and
     the gradient step compiled for ``learn`` calls of 20k updates or more (``compile="auto"``;
     ``cpu_preset(compile=False)`` runs it eagerly).
 

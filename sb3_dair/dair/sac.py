@@ -57,8 +57,9 @@ class SAC(RemembersTask, sb3.SAC):
         in another float order; 1.3-1.4x faster steps at the CPU preset on one thread, see docs/performance.md):
         ``True``, ``False``, or ``"auto"`` (``cpu_preset()``'s): compiled for a ``learn`` call that will take at
         least :data:`COMPILE_MIN_UPDATES` gradient steps, eager for shorter ones, where compiling (10-120 s once
-        per process and batch shape) cannot pay. Rollouts and evaluation always run eagerly. Saved with the model;
-        ``SAC.load(path, compile=False)`` overrides it. Needs a C++ compiler on CPU (triton on CUDA)
+        per process and batch shape) cannot pay, and eager for policies whose step compiling does not speed up
+        (``policy.compiled_step_pays``: the per-agent MLPs). Rollouts and evaluation always run eagerly. Saved
+        with the model; ``SAC.load(path, compile=False)`` overrides it. Needs a C++ compiler on CPU (triton on CUDA)
     :param kwargs: any other argument of :class:`stable_baselines3.SAC`
     """
 
@@ -138,7 +139,9 @@ class SAC(RemembersTask, sb3.SAC):
     @property
     def compiled_step(self) -> bool:
         """Whether gradient steps run compiled now (``compile=True``, or ``"auto"`` in a long enough ``learn``)."""
-        return self._compile_this_learn if self.compile == "auto" else bool(self.compile)
+        if self.compile == "auto":
+            return self._compile_this_learn and self.policy.compiled_step_pays
+        return bool(self.compile)
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         self.policy.set_training_mode(True)

@@ -226,6 +226,9 @@ class PerAgentMlpPolicy(DairPolicy):
     critic_target: PerAgentMlpCritic  # type: ignore[assignment]
     actor_class = PerAgentMlpActor
     critic_class = PerAgentMlpCritic
+    # Its step is matmuls at the CPU's fp32 peak, with little around them to fuse: compiled, it ran 0.82-0.90x as fast
+    # as eager (docs/performance.md), so "auto" leaves it eager; compile=True still compiles it.
+    compiled_step_pays = False
 
     def __init__(
         self,
