@@ -40,6 +40,8 @@ seeds: [0]
 # here, 200k in the 0.125 task (its own checkpoint_every). The 0.125 run's full checkpoint holds a 1M-transition
 # replay buffer (~0.2 GB, written in seconds).
 checkpoint_every: 50000
+# The winner goes on in studies/long_rearrange.yaml from where it stopped: a finished run keeps its checkpoints.
+keep_checkpoints: true
 
 evaluation:
   episodes: 200                  # final evaluation and each transfer evaluation (the long grid's protocol)

@@ -328,3 +328,13 @@ def test_a_run_that_had_finished_training_is_evaluated_from_its_slim_checkpoint(
     assert (warm["step"], warm["refill_steps"]) == (300, 0) and "training had finished" in warm["reason"]
     _, params, _ = load_from_zip_file(folder / "model.zip", load_data=False)
     assert all(th.equal(value, params["policy"][key]) for key, value in slim["policy"].items())
+
+
+def test_keep_checkpoints_leaves_a_finished_run_continuable(tmp_path):
+    one_disc = {"config": "point_rearrange", "n_objects": 1, "budget": 200, "transfer_n_objects": []}
+    run = study(keep_checkpoints=True, tasks={"rearrange": one_disc}).runs()[0]
+    result = execute_run(run, tmp_path, verbose=0)
+    folder = run.directory(tmp_path)
+    assert result["num_timesteps"] == 200
+    assert (folder / SLIM_FILE).is_file() and (folder / "checkpoint" / "checkpoint.json").is_file()
+    assert parse_study(copy.deepcopy(STUDY)).keep_checkpoints is False  # the default removes them

@@ -12,10 +12,12 @@ Files of a run (``<output_dir>/runs/<task>/<method>/seed<k>/``)::
     model.zip          the final model (no replay buffer): ``python -m sb3_dair evaluate model.zip ...``
     stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum)
     checkpoint/        the resumable checkpoint of an unfinished run (model, replay buffer, state), see
-                       :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes; never committed
+                       :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes (kept with
+                       ``keep_checkpoints: true``); never committed
     resume.ckpt        the slim checkpoint of an unfinished run (no replay buffer, ~1.2 MB), written with every
                        checkpoint, see :mod:`sb3_dair.study.slim_checkpoint`; committed with the results, so that a
-                       new machine resumes the run warm; deleted when the run finishes
+                       new machine resumes the run warm; deleted when the run finishes (kept
+                       with ``keep_checkpoints: true``)
 
 A run resumes from ``checkpoint/`` when it is there (the same machine: exactly, replay buffer included), else from
 ``resume.ckpt`` (a new machine): a *warm resume*. The model is built from the study settings and gets the slim
@@ -484,8 +486,9 @@ def _finish(
     if verbose:
         print(f"[{run.key}] finished: success {final['success_rate']:.2f} ({final['episodes']} episodes)", flush=True)
     (folder / FAILED_FILE).unlink(missing_ok=True)
-    remove_checkpoints(folder / CHECKPOINT_FOLDER)
-    (folder / SLIM_FILE).unlink(missing_ok=True)
+    if not study.keep_checkpoints:  # kept, a longer study can continue the run
+        remove_checkpoints(folder / CHECKPOINT_FOLDER)
+        (folder / SLIM_FILE).unlink(missing_ok=True)
     eval_env.close()
     return result
 

@@ -267,6 +267,9 @@ class Study:
     methods: dict[str, Method]
     tasks: dict[str, Task]
     planned_tests: tuple[PlannedTest, ...] = ()
+    #: a finished run keeps its checkpoints (the local ``checkpoint/`` and the committed ``resume.ckpt``), so that a
+    #: longer study can continue it where it stopped
+    keep_checkpoints: bool = False
 
     def runs(self) -> list[RunSpec]:
         """Every run of the grid, in task, method, seed order."""
@@ -376,8 +379,8 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     """Validate the parsed YAML ``content`` of a study file; :class:`StudyError` lists every problem."""
     checker = _Checker()
     top = checker.mapping(content, "study")
-    allowed = {"name", "output_dir", "seeds", "input_scale", "checkpoint_every", "training", "evaluation",
-               "resources", "methods", "tasks", "planned_tests"}  # fmt: skip
+    allowed = {"name", "output_dir", "seeds", "input_scale", "checkpoint_every", "keep_checkpoints", "training",
+               "evaluation", "resources", "methods", "tasks", "planned_tests"}  # fmt: skip
     checker.unknown(top, allowed, "study")
     for key in ("name", "seeds", "methods", "tasks"):
         if key not in top:
@@ -391,6 +394,7 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
         checker.problems.append(f"seeds: must be distinct, got {seeds}")
     input_scale = checker.value(top.get("input_scale", 10.0), _float(0, open_min=True), "input_scale")
     checkpoint_every = checker.value(top.get("checkpoint_every", 10_000), _int(1), "checkpoint_every")
+    keep_checkpoints = checker.value(top.get("keep_checkpoints", False), _bool, "keep_checkpoints")
     training_spec = {key: (check, TRAINING_DEFAULTS[key]) for key, check in TRAINING_FIELDS.items()}
     training = checker.fields(checker.mapping(top.get("training"), "training"), training_spec, "training")
     evaluation = checker.fields(checker.mapping(top.get("evaluation"), "evaluation"), EVALUATION_FIELDS, "evaluation")
@@ -446,7 +450,7 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     if checker.problems:
         raise StudyError(f"{source}: invalid study file:\n  " + "\n  ".join(checker.problems))
     return Study(name, output_dir, tuple(seeds), input_scale, checkpoint_every, training, evaluation, resources,
-                 methods, tasks, planned_tests)  # fmt: skip
+                 methods, tasks, planned_tests, keep_checkpoints)  # fmt: skip
 
 
 def _parse_planned_test(
