@@ -1,4 +1,4 @@
-"""A short training run of ``paper_preset()`` (512-d, batch 512, one update per env step) on the CPU-sized
+"""A short training run of ``paper_preset()`` (512-d, batch 512, 40 updates per two episodes) on the CPU-sized
 ``BimanualPointRearrange-v0`` with 4 envs: its speed and the success it reaches, as JSON. Part of
 ``benchmarks/gpu_check.sh``; on a CPU it runs too, at a few updates per second.
 

@@ -12,6 +12,7 @@ import yaml
 
 import bimanual_gym
 from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, cpu_env_kwargs, cpu_preset, paper_preset
+from sb3_dair.dair.presets import PAPER_TRAIN_FREQ
 from sb3_dair.zoo import CONFIG_ALGOS, check_config, load_entry, register_algos
 from sb3_dair.zoo.config import check_entry, config_algo
 from sb3_dair.zoo.experiment import ZooExperimentManager
@@ -50,6 +51,7 @@ def test_config_file_is_valid(path):
 
 @pytest.mark.parametrize("path", PAPER_FILES, ids=lambda path: path.name)
 def test_paper_files_cover_every_task_at_paper_hyperparameters(path):
+    assert PAPER_TRAIN_FREQ == (2, "episode")  # the paper: "We update the network parameters after every two episodes"
     content = yaml.safe_load(path.read_text())
     assert set(content) == set(bimanual_gym.ENV_IDS)
     for env_id in content:
@@ -61,7 +63,9 @@ def test_paper_files_cover_every_task_at_paper_hyperparameters(path):
             512,
         )
         assert entry["replay_buffer_kwargs"] == dict(n_sampled_goal=4, goal_selection_strategy="future")
-        assert entry["train_freq"] == [2, "episode"]
+        # One schedule for the paper's settings: the zoo files and paper_preset() agree on it.
+        preset = paper_preset()
+        assert (tuple(entry["train_freq"]), entry["gradient_steps"]) == (preset["train_freq"], preset["gradient_steps"])
         if entry["policy"] == "DairPolicy":
             assert entry["policy_kwargs"] == paper_preset()["policy_kwargs"]
         if ("Box" in env_id or "Door" in env_id) and "Point" not in env_id:  # the Fetch tasks of appendix B

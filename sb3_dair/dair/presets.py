@@ -1,10 +1,10 @@
 """Hyper-parameter presets for :class:`sb3_dair.SAC`, and the CPU-sized task the CPU preset is measured on.
 
 ``paper_preset()`` is the paper's setting (Adam lr 1e-4, gamma 0.98, buffer 1e6, batch 512, 512-d encoders, HER
-future k=4): GPU work at paper scale. ``cpu_preset()`` is a small, fast setting for 2 CPU cores, meant for
-``BimanualPointRearrange-v0`` in the configuration ``cpu_env_kwargs()`` with 4 parallel envs (measurements in
-``docs/dair.md``). The presets return plain keyword dicts for ``SAC(DairPolicy, env, **preset)``; any key can be
-overridden through the keyword arguments.
+future k=4, 40 updates after every two episodes): GPU work at paper scale. ``cpu_preset()`` is a small, fast setting
+for 2 CPU cores, meant for ``BimanualPointRearrange-v0`` in the configuration ``cpu_env_kwargs()`` with 4 parallel
+envs (measurements in ``docs/dair.md``). The presets return plain keyword dicts for ``SAC(DairPolicy, env,
+**preset)``; any key can be overridden through the keyword arguments.
 """
 
 from __future__ import annotations
@@ -16,6 +16,11 @@ from stable_baselines3 import HerReplayBuffer
 from bimanual_gym.configs import point_rearrange_kwargs
 
 HER_KWARGS = dict(n_sampled_goal=4, goal_selection_strategy="future")
+#: the paper's update schedule, "after every two episodes" (section 5), with the HER baselines' 40 gradient steps per
+#: two-episode cycle for the number the paper leaves open (why: docs/zoo.md, "Gradient steps per update"); the zoo's
+#: paper-scale files use the same (tests/test_zoo.py)
+PAPER_TRAIN_FREQ = (2, "episode")
+PAPER_GRADIENT_STEPS = 40
 #: the env the CPU preset is sized for (with ``cpu_env_kwargs()`` and ``CPU_N_ENVS`` envs)
 CPU_ENV_ID = "BimanualPointRearrange-v0"
 CPU_N_ENVS = 4
@@ -38,8 +43,9 @@ def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def paper_preset(**overrides: Any) -> dict[str, Any]:
-    """The paper's hyper-parameters (section 5 and appendix), with HER ``future`` k=4 and the input scale of
-    :data:`INPUT_SCALE` (a choice of ours: the paper is silent on input normalisation).
+    """The paper's hyper-parameters (section 5 and appendix), with HER ``future`` k=4, the update schedule of
+    :data:`PAPER_TRAIN_FREQ` and :data:`PAPER_GRADIENT_STEPS` (40 gradient steps after every two episodes of each
+    env) and the input scale of :data:`INPUT_SCALE` (choices of ours where the paper is silent).
 
     :param overrides: keyword arguments replacing (dict values: updating) the preset
     :return: keyword arguments for :class:`sb3_dair.SAC`
@@ -49,6 +55,8 @@ def paper_preset(**overrides: Any) -> dict[str, Any]:
         buffer_size=1_000_000,
         batch_size=512,
         gamma=0.98,
+        train_freq=PAPER_TRAIN_FREQ,
+        gradient_steps=PAPER_GRADIENT_STEPS,
         dair_coef=0.05,
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs=dict(HER_KWARGS),
