@@ -338,3 +338,28 @@ def test_keep_checkpoints_leaves_a_finished_run_continuable(tmp_path):
     assert result["num_timesteps"] == 200
     assert (folder / SLIM_FILE).is_file() and (folder / "checkpoint" / "checkpoint.json").is_file()
     assert parse_study(copy.deepcopy(STUDY)).keep_checkpoints is False  # the default removes them
+
+
+def test_a_run_continues_another_studys_finished_run_with_a_longer_budget(tmp_path):
+    # The pilot's winner going on in the long grid: same task, method, training and seed, a longer last stage.
+    one_disc = {"config": "point_rearrange", "n_objects": 1, "budget": 200, "transfer_n_objects": []}
+    short = study(keep_checkpoints=True, tasks={"rearrange": one_disc}).runs()[0]
+    execute_run(short, tmp_path / "pilot", verbose=0)
+    source = short.directory(tmp_path / "pilot")
+    longer = study(tasks={"rearrange": {**one_disc, "budget": 300}},
+                   continues={"rearrange/dair/seed0": str(source)}).runs()[0]  # fmt: skip
+    result = execute_run(longer, tmp_path / "long", verbose=0)
+    assert result["num_timesteps"] == 300
+    assert result["continued_from"]["num_timesteps"] == 200
+    assert result["continued_from"]["run_settings"]["task"]["budget"] == 200
+    assert result["resumes"][-1]["num_timesteps"] == 200  # exactly, from the copied checkpoint and its buffer
+    assert result["warm_resumes"] == []
+    assert (source / "result.json").is_file()  # the source keeps its files
+
+    other_training = study(training={**STUDY["training"], "batch_size": 16},
+                           tasks={"rearrange": {**one_disc, "budget": 300}},
+                           continues={"rearrange/dair/seed0": str(source)}).runs()[0]  # fmt: skip
+    with pytest.raises(ValueError, match=r"changed: training\)"):
+        execute_run(other_training, tmp_path / "other", verbose=0)
+    with pytest.raises(StudyError, match=r"continues\.rearrange/dair/seed7: not a run of this study"):
+        study(continues={"rearrange/dair/seed7": str(source)})

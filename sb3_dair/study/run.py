@@ -32,6 +32,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 import time
 import traceback
 from collections.abc import Sequence
@@ -51,6 +52,7 @@ from sb3_dair.common.demonstrations import add_scripted_demonstrations
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
+    STATE_FILE,
     atomic_save_model,
     atomic_write_json,
     atomic_write_text,
@@ -222,11 +224,47 @@ def _comparable(settings: dict[str, Any]) -> Any:
     return json.loads(json.dumps(settings))
 
 
-def check_settings(run: RunSpec, recorded: dict[str, Any] | None, source: Path) -> None:
-    """``ValueError`` unless ``recorded`` (read from ``source``, a checkpoint or result) are the run's settings."""
+def extension_problems(recorded: dict[str, Any], current: dict[str, Any]) -> list[str]:
+    """How ``current`` settings differ from ``recorded`` ones other than by extending the run: a larger budget with
+    a longer last curriculum stage, other transfer object counts and another evaluation protocol are an extension
+    (the evaluations so far keep theirs); anything else (task, method, training, seed, ...) is listed."""
+    problems = [key for key in current if key not in ("task", "evaluation") and recorded.get(key) != current[key]]
+    old_task, new_task = recorded.get("task", {}), current["task"]
+    loose = ("budget", "curriculum", "transfer_n_objects")
+    problems += [f"task.{key}" for key in new_task if key not in loose and old_task.get(key) != new_task[key]]
+    if new_task["budget"] < old_task.get("budget", math.inf):
+        problems.append("task.budget (smaller)")
+    old_stages, new_stages = old_task.get("curriculum") or [], new_task["curriculum"] or []
+    same_length = len(old_stages) == len(new_stages)
+    if (
+        not same_length
+        or old_stages[:-1] != new_stages[:-1]
+        or any(
+            old["n_objects"] != new["n_objects"] or new["steps"] < old["steps"]
+            for old, new in zip(old_stages[-1:], new_stages[-1:], strict=False)
+        )
+    ):
+        problems.append("task.curriculum (only the last stage may grow)")
+    return problems
+
+
+def settings_accepted(run: RunSpec, recorded: dict[str, Any] | None) -> bool:
+    """Whether a checkpoint or result of ``recorded`` settings belongs to the run: they are the run's settings, or,
+    for a run that continues another study's run (``continues``), settings that the current ones extend."""
     current = _comparable(run.settings())
-    if recorded != current:
+    if recorded is not None and run.continues_from is not None and not extension_problems(recorded, current):
+        return True
+    return recorded == current
+
+
+def check_settings(run: RunSpec, recorded: dict[str, Any] | None, source: Path) -> None:
+    """``ValueError`` unless ``recorded`` (read from ``source``, a checkpoint or result) are accepted for the run
+    (:func:`settings_accepted`)."""
+    current = _comparable(run.settings())
+    if not settings_accepted(run, recorded):
         changed = sorted(key for key in current if (recorded or {}).get(key) != current[key])
+        if recorded is not None and run.continues_from is not None:  # what goes beyond extending the run
+            changed = extension_problems(recorded, current)
         raise ValueError(
             f"{run.key}: {source} was made with other settings (changed: {', '.join(changed)}); restore the study "
             "file, or delete it to start the run anew"
@@ -257,7 +295,7 @@ def checkpoint_progress(run: RunSpec, output_dir: str | Path) -> dict[str, Any] 
         return {"status": "unfinished", "error": f"checkpoint unreadable: {error}"}
     if state is None:
         return None
-    if state.get("run_settings") != _comparable(run.settings()):
+    if not settings_accepted(run, state.get("run_settings")):
         return {"status": "stale", "error": "its checkpoint was made with other settings"}
     progress = {key: state[key] for key in ("num_timesteps", "train_seconds", "curve")}
     return {"status": "unfinished", **progress, "warm_resumes": state.get("warm_resumes", []),
@@ -295,6 +333,12 @@ def execute_run(
     eval_env_id, eval_kwargs = task.env()
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
+    if (
+        run.continues_from is not None
+        and read_checkpoint(checkpoint_folder) is None
+        and not (folder / SLIM_FILE).is_file()
+    ):
+        _take_over(run, folder, verbose)
     # This machine's checkpoint (replay buffer included) if there is one, else the committed slim one (a new machine)
     full = read_checkpoint(checkpoint_folder)
     slim_path = folder / SLIM_FILE
@@ -310,8 +354,14 @@ def execute_run(
                              "train_seconds": 0.0, "run_settings": _comparable(run.settings())}  # fmt: skip
     if task.demonstrations:  # absent otherwise, as in the runs recorded before demonstrations existed
         state["demonstrations"] = []
+    if saved is not None and "continued_from" in saved:
+        state["continued_from"] = saved["continued_from"]
     if saved is not None:  # checkpoints written before warm resumes existed have no warm_resumes
         state = {key: saved.get(key, value) for key, value in state.items()}
+        if run.continues_from is not None:
+            _record_continuation(run, saved, state)
+        if state["stage_complete"] and saved["num_timesteps"] < stage_ends[state["stage"]]:
+            state["stage_complete"] = False  # a continued run's last stage is longer now: it goes on
     model: BaseAlgorithm | None = None
     refill = 0
     first = state["stage"] + (1 if state["stage_complete"] else 0)
@@ -362,6 +412,38 @@ def execute_run(
         env.close()
     assert model is not None
     return _finish(run, folder, model, state, eval_env, verbose)
+
+
+def _take_over(run: RunSpec, folder: Path, verbose: int) -> None:
+    """Copy the checkpoints and stage models of the run ``run`` continues (``continues`` in the study file) into its
+    own folder, once, before it starts: the source study keeps its files, and this run goes on from them."""
+    source = run.continues_from
+    assert source is not None
+    has_full = read_checkpoint(source / CHECKPOINT_FOLDER) is not None
+    if not has_full and not (source / SLIM_FILE).is_file():
+        raise FileNotFoundError(
+            f"{run.key} continues {source}, which has no checkpoint (checkpoint/ or {SLIM_FILE}); a finished run "
+            "keeps them only with keep_checkpoints: true in its study"
+        )
+    for path in sorted(source.glob("stage*.zip")):
+        shutil.copy2(path, folder / path.name)
+    if (source / SLIM_FILE).is_file():
+        shutil.copy2(source / SLIM_FILE, folder / SLIM_FILE)
+    if has_full:  # written last: a copy cut short leaves no checkpoint.json, and the next call copies again
+        shutil.copytree(source / CHECKPOINT_FOLDER, folder / CHECKPOINT_FOLDER, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns(STATE_FILE))  # fmt: skip
+        shutil.copy2(source / CHECKPOINT_FOLDER / STATE_FILE, folder / CHECKPOINT_FOLDER / STATE_FILE)
+    if verbose:
+        print(f"[{run.key}] continues {source} (its {'checkpoint' if has_full else SLIM_FILE})", flush=True)
+
+
+def _record_continuation(run: RunSpec, saved: dict[str, Any], state: dict[str, Any]) -> None:
+    """Note in ``state`` (once) which run this one continues, from which step and under which settings, and take
+    the current settings as the run's from now on."""
+    if "continued_from" not in state:
+        state["continued_from"] = {"folder": str(run.continues_from), "num_timesteps": int(saved["num_timesteps"]),
+                                   "run_settings": saved["run_settings"]}  # fmt: skip
+    state["run_settings"] = _comparable(run.settings())
 
 
 def _warm_resume(run: RunSpec, env: Any, path: Path, state: dict[str, Any], verbose: int) -> tuple[BaseAlgorithm, int]:
@@ -476,6 +558,7 @@ def _finish(
         "resumes": state["resumes"],
         "warm_resumes": state["warm_resumes"],
         **({"demonstrations": state["demonstrations"]} if "demonstrations" in state else {}),
+        **({"continued_from": state["continued_from"]} if "continued_from" in state else {}),
         "system": system_info(),  # of the machine that finished the run (resumes may have run elsewhere)
     }
     _write_csv(folder / "curve.csv", state["curve"], CURVE_COLUMNS)

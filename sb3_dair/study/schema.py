@@ -7,8 +7,9 @@ commented example.
 
 A study may ``extends: other.yaml`` (a path relative to its own file) to state only what differs from another
 study: the ``training``, ``evaluation`` and ``resources`` blocks are merged key by key, every other key it gives
-replaces the other study's. It must have its own ``name``; ``output_dir`` and ``planned_tests`` are never taken over,
-so that it neither writes into the other study's results nor inherits hypotheses fixed for other runs.
+replaces the other study's. It must have its own ``name``; ``output_dir``, ``planned_tests`` and ``continues`` are
+never taken over, so that it neither writes into the other study's results nor inherits hypotheses fixed for other
+runs, nor continues other runs.
 """
 
 from __future__ import annotations
@@ -270,6 +271,9 @@ class Study:
     #: a finished run keeps its checkpoints (the local ``checkpoint/`` and the committed ``resume.ckpt``), so that a
     #: longer study can continue it where it stopped
     keep_checkpoints: bool = False
+    #: runs that go on from a run of another study (``"task/method/seed<k>"`` -> that run's folder) instead of
+    #: starting afresh; see :func:`sb3_dair.study.run.execute_run`
+    continues: dict[str, str] = dataclasses.field(default_factory=dict)
 
     def runs(self) -> list[RunSpec]:
         """Every run of the grid, in task, method, seed order."""
@@ -301,6 +305,12 @@ class RunSpec:
 
     def directory(self, output_dir: str | Path) -> Path:
         return Path(output_dir) / "runs" / self.task.name / self.method.name / f"seed{self.seed}"
+
+    @property
+    def continues_from(self) -> Path | None:
+        """The folder of the other study's run this run goes on from, if the study names one."""
+        source = self.study.continues.get(self.key)
+        return None if source is None else Path(source)
 
     @property
     def training(self) -> dict[str, Any]:
@@ -379,8 +389,8 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
     """Validate the parsed YAML ``content`` of a study file; :class:`StudyError` lists every problem."""
     checker = _Checker()
     top = checker.mapping(content, "study")
-    allowed = {"name", "output_dir", "seeds", "input_scale", "checkpoint_every", "keep_checkpoints", "training",
-               "evaluation", "resources", "methods", "tasks", "planned_tests"}  # fmt: skip
+    allowed = {"name", "output_dir", "seeds", "input_scale", "checkpoint_every", "keep_checkpoints", "continues",
+               "training", "evaluation", "resources", "methods", "tasks", "planned_tests"}  # fmt: skip
     checker.unknown(top, allowed, "study")
     for key in ("name", "seeds", "methods", "tasks"):
         if key not in top:
@@ -447,10 +457,21 @@ def parse_study(content: Any, source: str = "<study>") -> Study:
         for test_name, raw in checker.mapping(top.get("planned_tests"), "planned_tests").items()
     )
 
+    run_keys = {f"{task}/{method}/seed{seed}" for task in declared["tasks"] for method in declared["methods"]
+                for seed in seeds}  # fmt: skip
+    continues = {}
+    for key, folder in checker.mapping(top.get("continues"), "continues").items():
+        if key not in run_keys:
+            checker.problems.append(f"continues.{key}: not a run of this study (task/method/seed<k>)")
+        elif not isinstance(folder, str) or not folder:
+            checker.problems.append(f"continues.{key}: must be the path of a run folder, got {folder!r}")
+        else:
+            continues[key] = folder
+
     if checker.problems:
         raise StudyError(f"{source}: invalid study file:\n  " + "\n  ".join(checker.problems))
     return Study(name, output_dir, tuple(seeds), input_scale, checkpoint_every, training, evaluation, resources,
-                 methods, tasks, planned_tests, keep_checkpoints)  # fmt: skip
+                 methods, tasks, planned_tests, keep_checkpoints, continues)  # fmt: skip
 
 
 def _parse_planned_test(
@@ -553,7 +574,7 @@ def _parse_task(checker: _Checker, name: str, block: dict[str, Any], path: str) 
 #: blocks that a study which ``extends`` another merges key by key; its other keys replace the other study's
 MERGED_BLOCKS = ("training", "evaluation", "resources")
 #: keys a study never takes over from the study it extends
-NOT_EXTENDED = ("name", "output_dir", "planned_tests")
+NOT_EXTENDED = ("name", "output_dir", "planned_tests", "continues")
 
 
 def load_study(path: str | Path) -> Study:
