@@ -121,6 +121,8 @@ def test_compile_switch_survives_save_and_load(tmp_path):
     eager.save(tmp_path / "eager.zip")
     assert not SAC.load(tmp_path / "eager.zip", env=env).compile
     assert SAC.load(tmp_path / "eager.zip", env=env, compile=True).compile
+    with pytest.raises(TypeError, match="compile must be True, False or 'auto'"):
+        SAC.load(tmp_path / "eager.zip", env=env, compile="yes").learn(1)
 
 
 def test_compile_must_be_a_flag():

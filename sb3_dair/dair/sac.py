@@ -132,6 +132,7 @@ class SAC(RemembersTask, sb3.SAC):
 
     def _setup_learn(self, total_timesteps: int, *args: Any, **kwargs: Any) -> tuple[int, BaseCallback]:
         total_timesteps, callback = super()._setup_learn(total_timesteps, *args, **kwargs)
+        self.compile = check_compile(self.compile)  # SAC.load(path, compile=...) sets it past __init__'s check
         remaining = total_timesteps - self.num_timesteps
         self._compile_this_learn = planned_updates(self, remaining) >= COMPILE_MIN_UPDATES
         return total_timesteps, callback
