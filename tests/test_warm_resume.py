@@ -355,6 +355,11 @@ def test_a_run_continues_another_studys_finished_run_with_a_longer_budget(tmp_pa
     assert result["resumes"][-1]["num_timesteps"] == 200  # exactly, from the copied checkpoint and its buffer
     assert result["warm_resumes"] == []
     assert (source / "result.json").is_file()  # the source keeps its files
+    # A finished continued run is finished under its own settings only: a longer budget now is refused, not skipped.
+    longest = study(tasks={"rearrange": {**one_disc, "budget": 400}},
+                    continues={"rearrange/dair/seed0": str(source)}).runs()[0]  # fmt: skip
+    with pytest.raises(ValueError, match=r"result\.json was made with other settings"):
+        execute_run(longest, tmp_path / "long", verbose=0)
 
     other_training = study(training={**STUDY["training"], "batch_size": 16},
                            tasks={"rearrange": {**one_disc, "budget": 300}},

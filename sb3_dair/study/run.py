@@ -32,6 +32,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import shutil
 import time
 import traceback
@@ -66,6 +67,8 @@ from sb3_dair.study.schema import RunSpec
 from sb3_dair.study.slim_checkpoint import SLIM_FILE, load_slim_checkpoint, read_slim_state, save_slim_checkpoint
 
 RESULT_FILE, FAILED_FILE, CHECKPOINT_FOLDER = "result.json", "failed.json", "checkpoint"
+#: written once the files of the run a run continues are copied into its folder (``continues``): the source
+CONTINUED_FILE = "continued_from.json"
 CURVE_COLUMNS = (
     "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
     "train_seconds",
@@ -231,7 +234,8 @@ def extension_problems(recorded: dict[str, Any], current: dict[str, Any]) -> lis
     problems = [key for key in current if key not in ("task", "evaluation") and recorded.get(key) != current[key]]
     old_task, new_task = recorded.get("task", {}), current["task"]
     loose = ("budget", "curriculum", "transfer_n_objects")
-    problems += [f"task.{key}" for key in new_task if key not in loose and old_task.get(key) != new_task[key]]
+    keys = sorted((set(old_task) | set(new_task)) - set(loose))  # an absent key (no reward_type, ...) differs too
+    problems += [f"task.{key}" for key in keys if old_task.get(key) != new_task.get(key)]
     if new_task["budget"] < old_task.get("budget", math.inf):
         problems.append("task.budget (smaller)")
     old_stages, new_stages = old_task.get("curriculum") or [], new_task["curriculum"] or []
@@ -248,22 +252,24 @@ def extension_problems(recorded: dict[str, Any], current: dict[str, Any]) -> lis
     return problems
 
 
-def settings_accepted(run: RunSpec, recorded: dict[str, Any] | None) -> bool:
-    """Whether a checkpoint or result of ``recorded`` settings belongs to the run: they are the run's settings, or,
-    for a run that continues another study's run (``continues``), settings that the current ones extend."""
+def settings_accepted(run: RunSpec, recorded: dict[str, Any] | None, extensible: bool = True) -> bool:
+    """Whether a checkpoint (``extensible``) or a result of ``recorded`` settings belongs to the run: they are the
+    run's settings, or, for a checkpoint of a run that continues another study's run (``continues``), settings that
+    the current ones extend. A result is finished under its own settings only."""
     current = _comparable(run.settings())
-    if recorded is not None and run.continues_from is not None and not extension_problems(recorded, current):
+    extends = extensible and recorded is not None and run.continues_from is not None
+    if extends and not extension_problems(recorded, current):  # type: ignore[arg-type]
         return True
     return recorded == current
 
 
-def check_settings(run: RunSpec, recorded: dict[str, Any] | None, source: Path) -> None:
-    """``ValueError`` unless ``recorded`` (read from ``source``, a checkpoint or result) are accepted for the run
-    (:func:`settings_accepted`)."""
+def check_settings(run: RunSpec, recorded: dict[str, Any] | None, source: Path, extensible: bool = True) -> None:
+    """``ValueError`` unless ``recorded`` (read from ``source``, a checkpoint or, not ``extensible``, a result) are
+    accepted for the run (:func:`settings_accepted`)."""
     current = _comparable(run.settings())
-    if not settings_accepted(run, recorded):
+    if not settings_accepted(run, recorded, extensible):
         changed = sorted(key for key in current if (recorded or {}).get(key) != current[key])
-        if recorded is not None and run.continues_from is not None:  # what goes beyond extending the run
+        if extensible and recorded is not None and run.continues_from is not None:  # beyond extending the run
             changed = extension_problems(recorded, current)
         raise ValueError(
             f"{run.key}: {source} was made with other settings (changed: {', '.join(changed)}); restore the study "
@@ -317,7 +323,7 @@ def execute_run(
     result_path = folder / RESULT_FILE
     if result_path.is_file():
         result = json.loads(result_path.read_text())
-        check_settings(run, result.get("run_settings"), result_path)
+        check_settings(run, result.get("run_settings"), result_path, extensible=False)
         if verbose:
             print(f"[{run.key}] finished before, skipped", flush=True)
         return result
@@ -333,11 +339,7 @@ def execute_run(
     eval_env_id, eval_kwargs = task.env()
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
-    if (
-        run.continues_from is not None
-        and read_checkpoint(checkpoint_folder) is None
-        and not (folder / SLIM_FILE).is_file()
-    ):
+    if run.continues_from is not None and not (folder / CONTINUED_FILE).is_file():
         _take_over(run, folder, verbose)
     # This machine's checkpoint (replay buffer included) if there is one, else the committed slim one (a new machine)
     full = read_checkpoint(checkpoint_folder)
@@ -354,12 +356,10 @@ def execute_run(
                              "train_seconds": 0.0, "run_settings": _comparable(run.settings())}  # fmt: skip
     if task.demonstrations:  # absent otherwise, as in the runs recorded before demonstrations existed
         state["demonstrations"] = []
-    if saved is not None and "continued_from" in saved:
-        state["continued_from"] = saved["continued_from"]
     if saved is not None:  # checkpoints written before warm resumes existed have no warm_resumes
         state = {key: saved.get(key, value) for key, value in state.items()}
-        if run.continues_from is not None:
-            _record_continuation(run, saved, state)
+        if (folder / CONTINUED_FILE).is_file():
+            _record_continuation(folder, state, run)
         if state["stage_complete"] and saved["num_timesteps"] < stage_ends[state["stage"]]:
             state["stage_complete"] = False  # a continued run's last stage is longer now: it goes on
     model: BaseAlgorithm | None = None
@@ -371,6 +371,7 @@ def execute_run(
             model, _ = _warm_resume(run, env, slim_path, state, verbose)
         else:
             model, _ = load_checkpoint(algorithm, checkpoint_folder, env, device=device)
+            _set_compile(model, study.resources["compile"])
     for index in range(first, len(stages)):
         stage = stages[index]
         env = _make_env(run, stage.n_objects, training["n_envs"], run.seed + 1000 * index)
@@ -379,6 +380,7 @@ def execute_run(
             model, refill = _warm_resume(run, env, slim_path, state, verbose)
         elif resumed:
             model, _ = load_checkpoint(algorithm, checkpoint_folder, env, device=device)
+            _set_compile(model, study.resources["compile"])
             buffer_size = model.replay_buffer.size() if isinstance(model, OffPolicyAlgorithm) else 0  # type: ignore[union-attr]
             state["resumes"].append({"num_timesteps": int(model.num_timesteps), "replay_buffer_size": int(buffer_size)})
             if verbose:
@@ -394,6 +396,7 @@ def execute_run(
             # Weights, optimiser states and temperatures carry over; the replay buffer restarts empty, so wait for
             # learning_starts new samples before updating.
             model = transfer(str(folder / f"stage{index}.zip"), env, device=device)
+            _set_compile(model, study.resources["compile"])
             model.learning_starts = model.num_timesteps + training["learning_starts"]  # type: ignore[attr-defined]
             model.set_random_seed(run.seed + 1000 * index)
         state.update(stage=index, stage_complete=False)
@@ -414,35 +417,59 @@ def execute_run(
     return _finish(run, folder, model, state, eval_env, verbose)
 
 
+def _set_compile(model: BaseAlgorithm, compile: bool | str) -> None:
+    """The study's ``resources.compile`` for a model loaded from a file (which carries the value it was saved with)."""
+    if hasattr(model, "compiled_step"):  # sb3_dair.SAC: DAIR, Attention, per-agent SAC+MLP
+        model.compile = compile  # type: ignore[attr-defined]
+
+
 def _take_over(run: RunSpec, folder: Path, verbose: int) -> None:
     """Copy the checkpoints and stage models of the run ``run`` continues (``continues`` in the study file) into its
-    own folder, once, before it starts: the source study keeps its files, and this run goes on from them."""
+    own folder, before it starts: the source study keeps its files, and this run goes on from them.
+
+    Every file is copied under a temporary name and moved into place; :data:`CONTINUED_FILE`, written last, records
+    the source and says the copy is complete (a copy cut short is made again on the next call)."""
     source = run.continues_from
     assert source is not None
-    has_full = read_checkpoint(source / CHECKPOINT_FOLDER) is not None
-    if not has_full and not (source / SLIM_FILE).is_file():
+    state = read_checkpoint(source / CHECKPOINT_FOLDER)
+    slim = read_slim_state(source / SLIM_FILE)
+    if state is None and slim is None:
         raise FileNotFoundError(
             f"{run.key} continues {source}, which has no checkpoint (checkpoint/ or {SLIM_FILE}); a finished run "
             "keeps them only with keep_checkpoints: true in its study"
         )
+    remove_checkpoints(folder / CHECKPOINT_FOLDER)  # what an earlier, interrupted copy left
     for path in sorted(source.glob("stage*.zip")):
-        shutil.copy2(path, folder / path.name)
-    if (source / SLIM_FILE).is_file():
-        shutil.copy2(source / SLIM_FILE, folder / SLIM_FILE)
-    if has_full:  # written last: a copy cut short leaves no checkpoint.json, and the next call copies again
-        shutil.copytree(source / CHECKPOINT_FOLDER, folder / CHECKPOINT_FOLDER, dirs_exist_ok=True,
-                        ignore=shutil.ignore_patterns(STATE_FILE))  # fmt: skip
-        shutil.copy2(source / CHECKPOINT_FOLDER / STATE_FILE, folder / CHECKPOINT_FOLDER / STATE_FILE)
+        _copy_file(path, folder / path.name)
+    if state is not None:  # only the directory checkpoint.json names, then checkpoint.json itself
+        directory = state["directory"]
+        (folder / CHECKPOINT_FOLDER).mkdir(parents=True, exist_ok=True)
+        shutil.copytree(source / CHECKPOINT_FOLDER / directory, folder / CHECKPOINT_FOLDER / directory)
+        _copy_file(source / CHECKPOINT_FOLDER / STATE_FILE, folder / CHECKPOINT_FOLDER / STATE_FILE)
+    if slim is not None:
+        _copy_file(source / SLIM_FILE, folder / SLIM_FILE)
+    taken = state if state is not None else slim
+    assert taken is not None
+    record = {
+        "folder": str(source),
+        "num_timesteps": int(taken["num_timesteps"]),
+        "run_settings": taken["run_settings"],
+    }
+    atomic_write_json(folder / CONTINUED_FILE, record)
     if verbose:
-        print(f"[{run.key}] continues {source} (its {'checkpoint' if has_full else SLIM_FILE})", flush=True)
+        print(f"[{run.key}] continues {source} (its {'checkpoint' if state is not None else SLIM_FILE})", flush=True)
 
 
-def _record_continuation(run: RunSpec, saved: dict[str, Any], state: dict[str, Any]) -> None:
-    """Note in ``state`` (once) which run this one continues, from which step and under which settings, and take
-    the current settings as the run's from now on."""
-    if "continued_from" not in state:
-        state["continued_from"] = {"folder": str(run.continues_from), "num_timesteps": int(saved["num_timesteps"]),
-                                   "run_settings": saved["run_settings"]}  # fmt: skip
+def _copy_file(source: Path, target: Path) -> None:
+    temp = target.with_name(f".{target.name}.copy.tmp")
+    shutil.copy2(source, temp)
+    os.replace(temp, target)
+
+
+def _record_continuation(folder: Path, state: dict[str, Any], run: RunSpec) -> None:
+    """The take-over record (:data:`CONTINUED_FILE`) into ``state``, and the current settings as the run's from now
+    on."""
+    state["continued_from"] = json.loads((folder / CONTINUED_FILE).read_text())
     state["run_settings"] = _comparable(run.settings())
 
 
