@@ -1,5 +1,6 @@
 """A short training run of ``paper_preset()`` (512-d, batch 512, 40 updates per two episodes) on the CPU-sized
-``BimanualPointRearrange-v0`` with 4 envs: its speed and the success it reaches, as JSON. Part of
+``BimanualPointRearrange-v0`` with one env (SB3 counts a schedule in episodes with one env only): its speed and
+the success it reaches, as JSON. Part of
 ``benchmarks/gpu_check.sh``; on a CPU it runs too, at a few updates per second.
 
     python benchmarks/paper_preset_run.py --device cuda --steps 20000 --output paper_preset_20k.json
@@ -15,7 +16,7 @@ from json_report import print_and_write
 from stable_baselines3.common.env_util import make_vec_env
 
 import bimanual_gym  # noqa: F401  (registers the envs)
-from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, paper_preset
+from sb3_dair import CPU_ENV_ID, SAC, DairPolicy, cpu_env_kwargs, paper_preset
 from sb3_dair.evaluation import evaluate_bimanual
 
 
@@ -30,7 +31,7 @@ def main() -> None:
     if args.steps < 1 or args.episodes < 1:
         parser.error("--steps and --episodes must be >= 1")
 
-    env = make_vec_env(CPU_ENV_ID, n_envs=CPU_N_ENVS, seed=0, env_kwargs=cpu_env_kwargs())
+    env = make_vec_env(CPU_ENV_ID, n_envs=1, seed=0, env_kwargs=cpu_env_kwargs())
     compile = args.compile == "true"
     model = SAC(DairPolicy, env, seed=0, device=args.device, compile=compile, learning_starts=1_000, **paper_preset())
     start = time.perf_counter()
@@ -41,7 +42,7 @@ def main() -> None:
     report = {
         "env_id": CPU_ENV_ID,
         "env_steps": args.steps,
-        "n_envs": CPU_N_ENVS,
+        "n_envs": 1,
         "device": args.device,
         "compile": compile,
         "seconds": round(seconds, 1),

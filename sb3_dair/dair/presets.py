@@ -44,8 +44,9 @@ def _merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
 
 def paper_preset(**overrides: Any) -> dict[str, Any]:
     """The paper's hyper-parameters (section 5 and appendix), with HER ``future`` k=4, the update schedule of
-    :data:`PAPER_TRAIN_FREQ` and :data:`PAPER_GRADIENT_STEPS` (40 gradient steps after every two episodes of each
-    env) and the input scale of :data:`INPUT_SCALE` (choices of ours where the paper is silent).
+    :data:`PAPER_TRAIN_FREQ` and :data:`PAPER_GRADIENT_STEPS` (40 gradient steps after every two episodes; SB3
+    counts episodes with one env only, so with several envs give ``train_freq`` in steps) and the input scale of
+    :data:`INPUT_SCALE` (choices of ours where the paper is silent).
 
     :param overrides: keyword arguments replacing (dict values: updating) the preset
     :return: keyword arguments for :class:`sb3_dair.SAC`
