@@ -32,8 +32,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import shutil
 import time
 import traceback
 from collections.abc import Sequence
@@ -53,7 +51,6 @@ from sb3_dair.common.demonstrations import add_scripted_demonstrations
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
-    STATE_FILE,
     atomic_save_model,
     atomic_write_json,
     atomic_write_text,
@@ -62,13 +59,18 @@ from sb3_dair.study.checkpoint import (
     remove_checkpoints,
     save_checkpoint,
 )
+from sb3_dair.study.continuation import (
+    CHECKPOINT_FOLDER,
+    CONTINUED_FILE,
+    extension_problems,
+    record_continuation,
+    take_over,
+)
 from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model, demonstrations_misfit
 from sb3_dair.study.schema import RunSpec
 from sb3_dair.study.slim_checkpoint import SLIM_FILE, load_slim_checkpoint, read_slim_state, save_slim_checkpoint
 
-RESULT_FILE, FAILED_FILE, CHECKPOINT_FOLDER = "result.json", "failed.json", "checkpoint"
-#: written once the files of the run a run continues are copied into its folder (``continues``): the source
-CONTINUED_FILE = "continued_from.json"
+RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
 CURVE_COLUMNS = (
     "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
     "train_seconds",
@@ -227,31 +229,6 @@ def _comparable(settings: dict[str, Any]) -> Any:
     return json.loads(json.dumps(settings))
 
 
-def extension_problems(recorded: dict[str, Any], current: dict[str, Any]) -> list[str]:
-    """How ``current`` settings differ from ``recorded`` ones other than by extending the run: a larger budget with
-    a longer last curriculum stage, other transfer object counts and another evaluation protocol are an extension
-    (the evaluations so far keep theirs); anything else (task, method, training, seed, ...) is listed."""
-    problems = [key for key in current if key not in ("task", "evaluation") and recorded.get(key) != current[key]]
-    old_task, new_task = recorded.get("task", {}), current["task"]
-    loose = ("budget", "curriculum", "transfer_n_objects")
-    keys = sorted((set(old_task) | set(new_task)) - set(loose))  # an absent key (no reward_type, ...) differs too
-    problems += [f"task.{key}" for key in keys if old_task.get(key) != new_task.get(key)]
-    if new_task["budget"] < old_task.get("budget", math.inf):
-        problems.append("task.budget (smaller)")
-    old_stages, new_stages = old_task.get("curriculum") or [], new_task["curriculum"] or []
-    same_length = len(old_stages) == len(new_stages)
-    if (
-        not same_length
-        or old_stages[:-1] != new_stages[:-1]
-        or any(
-            old["n_objects"] != new["n_objects"] or new["steps"] < old["steps"]
-            for old, new in zip(old_stages[-1:], new_stages[-1:], strict=False)
-        )
-    ):
-        problems.append("task.curriculum (only the last stage may grow)")
-    return problems
-
-
 def settings_accepted(run: RunSpec, recorded: dict[str, Any] | None, extensible: bool = True) -> bool:
     """Whether a checkpoint (``extensible``) or a result of ``recorded`` settings belongs to the run: they are the
     run's settings, or, for a checkpoint of a run that continues another study's run (``continues``), settings that
@@ -340,7 +317,7 @@ def execute_run(
     eval_env = gym.make(eval_env_id, **eval_kwargs)
 
     if run.continues_from is not None and not (folder / CONTINUED_FILE).is_file():
-        _take_over(run, folder, verbose)
+        take_over(run, folder, verbose)
     # This machine's checkpoint (replay buffer included) if there is one, else the committed slim one (a new machine)
     full = read_checkpoint(checkpoint_folder)
     slim_path = folder / SLIM_FILE
@@ -359,7 +336,8 @@ def execute_run(
     if saved is not None:  # checkpoints written before warm resumes existed have no warm_resumes
         state = {key: saved.get(key, value) for key, value in state.items()}
         if (folder / CONTINUED_FILE).is_file():
-            _record_continuation(folder, state, run)
+            record_continuation(folder, state)
+            state["run_settings"] = _comparable(run.settings())  # the run's from now on
         if state["stage_complete"] and saved["num_timesteps"] < stage_ends[state["stage"]]:
             state["stage_complete"] = False  # a continued run's last stage is longer now: it goes on
     model: BaseAlgorithm | None = None
@@ -421,56 +399,6 @@ def _set_compile(model: BaseAlgorithm, compile: bool | str) -> None:
     """The study's ``resources.compile`` for a model loaded from a file (which carries the value it was saved with)."""
     if hasattr(model, "compiled_step"):  # sb3_dair.SAC: DAIR, Attention, per-agent SAC+MLP
         model.compile = compile  # type: ignore[attr-defined]
-
-
-def _take_over(run: RunSpec, folder: Path, verbose: int) -> None:
-    """Copy the checkpoints and stage models of the run ``run`` continues (``continues`` in the study file) into its
-    own folder, before it starts: the source study keeps its files, and this run goes on from them.
-
-    Every file is copied under a temporary name and moved into place; :data:`CONTINUED_FILE`, written last, records
-    the source and says the copy is complete (a copy cut short is made again on the next call)."""
-    source = run.continues_from
-    assert source is not None
-    state = read_checkpoint(source / CHECKPOINT_FOLDER)
-    slim = read_slim_state(source / SLIM_FILE)
-    if state is None and slim is None:
-        raise FileNotFoundError(
-            f"{run.key} continues {source}, which has no checkpoint (checkpoint/ or {SLIM_FILE}); a finished run "
-            "keeps them only with keep_checkpoints: true in its study"
-        )
-    remove_checkpoints(folder / CHECKPOINT_FOLDER)  # what an earlier, interrupted copy left
-    for path in sorted(source.glob("stage*.zip")):
-        _copy_file(path, folder / path.name)
-    if state is not None:  # only the directory checkpoint.json names, then checkpoint.json itself
-        directory = state["directory"]
-        (folder / CHECKPOINT_FOLDER).mkdir(parents=True, exist_ok=True)
-        shutil.copytree(source / CHECKPOINT_FOLDER / directory, folder / CHECKPOINT_FOLDER / directory)
-        _copy_file(source / CHECKPOINT_FOLDER / STATE_FILE, folder / CHECKPOINT_FOLDER / STATE_FILE)
-    if slim is not None:
-        _copy_file(source / SLIM_FILE, folder / SLIM_FILE)
-    taken = state if state is not None else slim
-    assert taken is not None
-    record = {
-        "folder": str(source),
-        "num_timesteps": int(taken["num_timesteps"]),
-        "run_settings": taken["run_settings"],
-    }
-    atomic_write_json(folder / CONTINUED_FILE, record)
-    if verbose:
-        print(f"[{run.key}] continues {source} (its {'checkpoint' if state is not None else SLIM_FILE})", flush=True)
-
-
-def _copy_file(source: Path, target: Path) -> None:
-    temp = target.with_name(f".{target.name}.copy.tmp")
-    shutil.copy2(source, temp)
-    os.replace(temp, target)
-
-
-def _record_continuation(folder: Path, state: dict[str, Any], run: RunSpec) -> None:
-    """The take-over record (:data:`CONTINUED_FILE`) into ``state``, and the current settings as the run's from now
-    on."""
-    state["continued_from"] = json.loads((folder / CONTINUED_FILE).read_text())
-    state["run_settings"] = _comparable(run.settings())
 
 
 def _warm_resume(run: RunSpec, env: Any, path: Path, state: dict[str, Any], verbose: int) -> tuple[BaseAlgorithm, int]:
