@@ -542,3 +542,14 @@ def test_pending_runs_go_seed_by_seed_and_skip_finished_ones(tmp_path):
     assert only_seed_1 == order[3:]
     with pytest.raises(StudyError, match=re.escape("seeds: [2, 5] are not seeds of study 'tiny' (its seeds: [0, 1])")):
         pending_runs(study, tmp_path, seeds=[0, 2, 5])
+    # one method or one task of the grid, e.g. the run that must wait for another study's run it continues
+    only_door_dair = pending_runs(study, tmp_path, methods=["dair"], tasks=["door"])
+    assert [(run.seed, run.task.name, run.method.name) for run in only_door_dair] == [
+        (0, "door", "dair"),
+        (1, "door", "dair"),
+    ]
+    with pytest.raises(StudyError, match=re.escape("methods: ['maddpg'] are not methods of study 'tiny'")):
+        pending_runs(study, tmp_path, methods=["dair", "maddpg"])
+    its_tasks = "(its tasks: ['rearrange', 'door'])"
+    with pytest.raises(StudyError, match=re.escape(f"tasks: ['box'] are not tasks of study 'tiny' {its_tasks}")):
+        pending_runs(study, tmp_path, tasks=["box"])

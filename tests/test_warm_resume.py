@@ -19,6 +19,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.save_util import load_from_zip_file
 
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, write_report
+from sb3_dair.study.continuation import with_continues_resolved
 from sb3_dair.study.methods import build_model
 from sb3_dair.study.report import collect, warm_resume_marks
 from sb3_dair.study.schema import SCHEDULE_FIELDS
@@ -368,3 +369,37 @@ def test_a_run_continues_another_studys_finished_run_with_a_longer_budget(tmp_pa
         execute_run(other_training, tmp_path / "other", verbose=0)
     with pytest.raises(StudyError, match=r"continues\.rearrange/dair/seed7: not a run of this study"):
         study(continues={"rearrange/dair/seed7": str(source)})
+
+
+def test_relative_continues_folders_are_read_against_the_project_of_the_output_folder(tmp_path):
+    # A study run from a git worktree into a checkout's results must continue the checkout's runs, not the
+    # worktree's committed, older copies of them.
+    source = "results/pilot/runs/rearrange/dair/seed0"
+    grid = study(output_dir="results/long", continues={"rearrange/dair/seed0": source})
+    resolved = with_continues_resolved(grid, tmp_path / "checkout" / "results" / "long")
+    assert resolved.continues == {"rearrange/dair/seed0": str(tmp_path / "checkout" / source)}
+    assert resolved.runs()[0].continues_from == tmp_path / "checkout" / source
+    assert with_continues_resolved(grid, None).continues == grid.continues  # the study's output_dir: as written
+    assert with_continues_resolved(grid, "results/long").continues == grid.continues
+    absolute = study(output_dir="results/long", continues={"rearrange/dair/seed0": str(tmp_path / "pilot")})
+    assert with_continues_resolved(absolute, tmp_path / "anywhere").continues == absolute.continues
+    with pytest.raises(StudyError, match=r"continues\.rearrange/dair/seed0: .* does not end in it"):
+        with_continues_resolved(grid, tmp_path / "anywhere")
+
+
+def test_a_run_refuses_to_continue_a_source_whose_checkpoints_are_older_than_its_result(tmp_path):
+    one_disc = {"config": "point_rearrange", "n_objects": 1, "budget": 200, "transfer_n_objects": []}
+    short = study(keep_checkpoints=True, tasks={"rearrange": one_disc}).runs()[0]
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(short, tmp_path / "early", callbacks=[Stop(100)], verbose=0)
+    execute_run(short, tmp_path / "pilot", verbose=0)
+    source = short.directory(tmp_path / "pilot")
+    for name in ("checkpoint", SLIM_FILE):  # the finished run's result beside the checkpoints of 100 steps
+        target = source / name
+        shutil.rmtree(target) if target.is_dir() else target.unlink()
+        copy = shutil.copytree if name == "checkpoint" else shutil.copy2
+        copy(short.directory(tmp_path / "early") / name, target)
+    longer = study(tasks={"rearrange": {**one_disc, "budget": 300}},
+                   continues={"rearrange/dair/seed0": str(source)}).runs()[0]  # fmt: skip
+    with pytest.raises(ValueError, match=r"finished at 200 env steps but whose newest checkpoint is at 100"):
+        execute_run(longer, tmp_path / "long", verbose=0)

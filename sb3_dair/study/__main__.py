@@ -2,6 +2,7 @@
 
 python -m sb3_dair.study validate studies/cpu_repro.yaml
 python -m sb3_dair.study run studies/cpu_repro.yaml [--out DIR] [--address ray://HEAD:10001] [--seeds 3 4]
+    [--methods dair] [--tasks rearrange_2disc]
 python -m sb3_dair.study report studies/cpu_repro.yaml [--out DIR]
 
 ``run`` validates the file and builds every (task, method) model once before any training starts, skips finished
@@ -36,6 +37,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             command.add_argument("--no-report", action="store_true", help="do not write the report afterwards")
             command.add_argument("--seeds", type=int, nargs="+", default=None,
                                  help="run only these of the study's seeds (default: all)")  # fmt: skip
+            command.add_argument("--methods", nargs="+", default=None,
+                                 help="run only these of the study's methods (default: all)")  # fmt: skip
+            command.add_argument("--tasks", nargs="+", default=None,
+                                 help="run only these of the study's tasks (default: all)")  # fmt: skip
     args = parser.parse_args(argv)
     try:
         study = load_study(args.study)
@@ -54,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from sb3_dair.study.grid import run_study
 
         try:
-            results = run_study(study, args.out, args.address, args.seeds)
+            results = run_study(study, args.out, args.address, args.seeds, args.methods, args.tasks)
         except StudyError as error:
             print(error, file=sys.stderr)
             return 2

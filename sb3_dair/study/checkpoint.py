@@ -18,6 +18,9 @@ from typing import Any
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+#: a finished run's record, and a failed run's (in the run's folder)
+RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
+
 STATE_FILE = "checkpoint.json"
 
 

@@ -3,6 +3,7 @@ one-off take-over of the source run's checkpoints and stage models."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -10,8 +11,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from sb3_dair.study.checkpoint import STATE_FILE, atomic_write_json, read_checkpoint, remove_checkpoints
-from sb3_dair.study.schema import RunSpec
+from sb3_dair.study.checkpoint import RESULT_FILE, STATE_FILE, atomic_write_json, read_checkpoint, remove_checkpoints
+from sb3_dair.study.schema import RunSpec, Study, StudyError
 from sb3_dair.study.slim_checkpoint import SLIM_FILE, read_slim_state
 
 #: a run's full checkpoint folder (see :mod:`sb3_dair.study.run`)
@@ -45,6 +46,38 @@ def extension_problems(recorded: dict[str, Any], current: dict[str, Any]) -> lis
     return problems
 
 
+def with_continues_resolved(study: Study, output_dir: str | Path | None) -> Study:
+    """``study`` with its relative ``continues`` folders read against the folder its results belong to.
+
+    Like ``output_dir``, a relative ``continues`` folder names a place in the project the study's results are
+    written to: without ``output_dir`` (the study's own ``output_dir``), the working directory; with an output folder
+    that ends in the study's ``output_dir`` (``--out /elsewhere/results/long``), the part before it
+    (``/elsewhere``), so that a study run from a ``git worktree`` into a checkout's results continues that checkout's
+    runs, not the worktree's committed, older copies of them.
+
+    :raises StudyError: if a relative ``continues`` folder meets an output folder that does not end in the study's
+        ``output_dir`` (the folder it is relative to is then unknown)
+    """
+    if output_dir is None or not study.continues:
+        return study
+    output, own = Path(output_dir), Path(study.output_dir)
+    ends_in_own = not own.is_absolute() and output.parts[len(output.parts) - len(own.parts) :] == own.parts
+    root = Path(*output.parts[: len(output.parts) - len(own.parts)]) if ends_in_own else None
+    continues = {}
+    for key, folder in study.continues.items():
+        if Path(folder).is_absolute():
+            continues[key] = folder
+        elif root is None:
+            raise StudyError(
+                f"continues.{key}: {folder!r} is relative to the project of the study's output_dir "
+                f"({study.output_dir!r}), and the output folder {str(output)!r} does not end in it: give the folder "
+                "as an absolute path, or an output folder ending in output_dir"
+            )
+        else:
+            continues[key] = str(root / folder)
+    return dataclasses.replace(study, continues=continues)
+
+
 def take_over(run: RunSpec, folder: Path, verbose: int) -> None:
     """Copy the checkpoints and stage models of the run ``run`` continues (``continues`` in the study file) into its
     own folder, before it starts: the source study keeps its files, and this run goes on from them.
@@ -60,6 +93,14 @@ def take_over(run: RunSpec, folder: Path, verbose: int) -> None:
             f"{run.key} continues {source}, which has no checkpoint (checkpoint/ or {SLIM_FILE}); a finished run "
             "keeps them only with keep_checkpoints: true in its study"
         )
+    newest = max(int(found["num_timesteps"]) for found in (state, slim) if found is not None)
+    if (source / RESULT_FILE).is_file():
+        finished = int(json.loads((source / RESULT_FILE).read_text())["num_timesteps"])
+        if newest < finished:  # e.g. a worktree's committed resume.ckpt beside a result.json copied in later
+            raise ValueError(
+                f"{run.key} continues {source}, whose result.json finished at {finished} env steps but whose newest "
+                f"checkpoint is at {newest}: these are not the finished run's checkpoints (a stale copy?)"
+            )
     remove_checkpoints(folder / CHECKPOINT_FOLDER)  # what an earlier, interrupted copy left
     for path in sorted(source.glob("stage*.zip")):
         copy_file(path, folder / path.name)

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sb3_dair.study.continuation import with_continues_resolved
 from sb3_dair.study.methods import check_study
 from sb3_dair.study.run import RESULT_FILE, execute_run_safely, is_finished
 from sb3_dair.study.schema import RunSpec, Study, StudyError
@@ -43,27 +44,62 @@ def init_ray(study: Study, address: str | None = None) -> bool:
     return True
 
 
-def pending_runs(study: Study, output_dir: str | Path, seeds: Sequence[int] | None = None) -> list[RunSpec]:
-    """The unfinished runs of ``study`` (of ``seeds`` only, if given) in the order they are submitted: seed by seed
-    and, within a seed, task by task (every method of a task before the next task), so that a grid stopped halfway
-    has comparable methods on every task. Ray starts tasks in about the order they are submitted.
+def pending_runs(
+    study: Study,
+    output_dir: str | Path,
+    seeds: Sequence[int] | None = None,
+    methods: Sequence[str] | None = None,
+    tasks: Sequence[str] | None = None,
+) -> list[RunSpec]:
+    """The unfinished runs of ``study`` (of ``seeds``, ``methods`` and ``tasks`` only, where given) in the order they
+    are submitted: seed by seed and, within a seed, task by task (every method of a task before the next task), so
+    that a grid stopped halfway has comparable methods on every task. Ray starts tasks in about the order they are
+    submitted.
 
-    :raises StudyError: if ``seeds`` names a seed the study does not have
+    :raises StudyError: if ``seeds``, ``methods`` or ``tasks`` names one the study does not have
     """
-    order = list(study.seeds)
-    unknown = sorted(set(seeds or ()) - set(order))
-    if unknown:
-        raise StudyError(f"seeds: {unknown} are not seeds of study {study.name!r} (its seeds: {order})")
-    chosen = set(seeds) if seeds else set(order)
-    tasks = list(study.tasks)
+    return [run for run in selected_runs(study, seeds, methods, tasks) if not is_finished(run, Path(output_dir))]
+
+
+def selected_runs(
+    study: Study,
+    seeds: Sequence[int] | None = None,
+    methods: Sequence[str] | None = None,
+    tasks: Sequence[str] | None = None,
+) -> list[RunSpec]:
+    """The runs of ``study`` of the given seeds, methods and tasks (each: all where ``None``), in submission order
+    (see :func:`pending_runs`).
+
+    :raises StudyError: if a filter names a seed, method or task the study does not have
+    """
+    chosen_seeds = _chosen(study, "seeds", seeds, list(study.seeds))
+    chosen_methods = _chosen(study, "methods", methods, list(study.methods))
+    chosen_tasks = _chosen(study, "tasks", tasks, list(study.tasks))
+    order, task_order = list(study.seeds), list(study.tasks)
     return sorted(
-        (run for run in study.runs() if run.seed in chosen and not is_finished(run, Path(output_dir))),
-        key=lambda run: (order.index(run.seed), tasks.index(run.task.name)),
+        (
+            run
+            for run in study.runs()
+            if run.seed in chosen_seeds and run.method.name in chosen_methods and run.task.name in chosen_tasks
+        ),
+        key=lambda run: (order.index(run.seed), task_order.index(run.task.name)),
     )
 
 
+def _chosen(study: Study, name: str, given: Sequence[Any] | None, allowed: list[Any]) -> set[Any]:
+    unknown = sorted(set(given or ()) - set(allowed))
+    if unknown:
+        raise StudyError(f"{name}: {unknown} are not {name} of study {study.name!r} (its {name}: {allowed})")
+    return set(given) if given else set(allowed)
+
+
 def run_study(
-    study: Study, output_dir: str | Path | None = None, address: str | None = None, seeds: Sequence[int] | None = None
+    study: Study,
+    output_dir: str | Path | None = None,
+    address: str | None = None,
+    seeds: Sequence[int] | None = None,
+    methods: Sequence[str] | None = None,
+    tasks: Sequence[str] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every unfinished run of ``study`` on Ray and return all runs' results (finished or failed), grid order.
 
@@ -72,16 +108,25 @@ def run_study(
     :param address: Ray cluster address (``ray://host:10001`` or ``auto``); default ``RAY_ADDRESS``, else local
     :param seeds: run only these seeds of the study (default: all), e.g. to share a grid out over machines or
         sessions that each have time for part of it; the result list then holds only their runs
+    :param methods: run only these methods of the study (default: all)
+    :param tasks: run only these tasks of the study (default: all)
     """
     import json
 
     import ray
 
     output = Path(output_dir or study.output_dir)
-    pending = pending_runs(study, output, seeds)
+    study = with_continues_resolved(study, output_dir)
+    pending = pending_runs(study, output, seeds, methods, tasks)
     check_study(study)  # a setting no model accepts fails here, before any run starts
-    runs = [run for run in study.runs() if not seeds or run.seed in seeds]
-    chosen = f" of seed(s) {', '.join(map(str, sorted(set(seeds))))}" if seeds else ""
+    runs = selected_runs(study, seeds, methods, tasks)
+    grid_order = [run.key for run in study.runs()]
+    runs.sort(key=lambda run: grid_order.index(run.key))  # results in grid order
+    chosen = "".join(
+        f" of {name} {', '.join(map(str, sorted(set(values))))}"
+        for name, values in (("seed(s)", seeds), ("method(s)", methods), ("task(s)", tasks))
+        if values
+    )
     print(f"[study {study.name}] {len(runs)} runs{chosen}, {len(runs) - len(pending)} finished before, {len(pending)} "
           f"to run -> {output}", flush=True)  # fmt: skip
     results: dict[str, dict[str, Any]] = {}

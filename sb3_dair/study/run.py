@@ -51,6 +51,8 @@ from sb3_dair.common.demonstrations import add_scripted_demonstrations
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
+    FAILED_FILE,
+    RESULT_FILE,
     atomic_save_model,
     atomic_write_json,
     atomic_write_text,
@@ -70,7 +72,6 @@ from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model, demonstration
 from sb3_dair.study.schema import RunSpec
 from sb3_dair.study.slim_checkpoint import SLIM_FILE, load_slim_checkpoint, read_slim_state, save_slim_checkpoint
 
-RESULT_FILE, FAILED_FILE = "result.json", "failed.json"
 CURVE_COLUMNS = (
     "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
     "train_seconds",
