@@ -19,7 +19,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.save_util import load_from_zip_file
 
 from sb3_dair.study import StudyError, execute_run, load_study, parse_study, write_report
-from sb3_dair.study.continuation import with_continues_resolved
+from sb3_dair.study.continuation import extension_problems, with_continues_resolved
 from sb3_dair.study.methods import build_model
 from sb3_dair.study.report import collect, warm_resume_marks
 from sb3_dair.study.schema import SCHEDULE_FIELDS
@@ -327,8 +327,8 @@ def test_a_run_that_had_finished_training_is_evaluated_from_its_slim_checkpoint(
     assert result["num_timesteps"] == 300 and [point["num_timesteps"] for point in result["curve"]] == [100, 200, 300]
     (warm,) = result["warm_resumes"]
     assert (warm["step"], warm["refill_steps"]) == (300, 0) and "training had finished" in warm["reason"]
-    _, params, _ = load_from_zip_file(folder / "model.zip", load_data=False)
-    assert all(th.equal(value, params["policy"][key]) for key, value in slim["policy"].items())
+    _, params, _ = load_from_zip_file(folder / "model.zip", load_data=False)  # slim: the actor's weights
+    assert params["policy"] and all(th.equal(value, slim["policy"][key]) for key, value in params["policy"].items())
 
 
 def test_keep_checkpoints_leaves_a_finished_run_continuable(tmp_path):
@@ -369,6 +369,36 @@ def test_a_run_continues_another_studys_finished_run_with_a_longer_budget(tmp_pa
         execute_run(other_training, tmp_path / "other", verbose=0)
     with pytest.raises(StudyError, match=r"continues\.rearrange/dair/seed7: not a run of this study"):
         study(continues={"rearrange/dair/seed7": str(source)})
+
+
+def test_the_long_grids_extend_the_pilots_chosen_run_to_500k_updates_with_their_tests_planned():
+    pilot = load_study(STUDIES / "long_pilot.yaml")
+    chosen = next(run for run in pilot.runs() if run.task.name == "rearrange_2disc_ups0.125")
+    rearrange, door = load_study(STUDIES / "long_rearrange.yaml"), load_study(STUDIES / "long_door.yaml")
+    grid = load_study(STUDIES / "cpu_repro.yaml")
+    for study, task in ((rearrange, "rearrange_2disc"), (door, "push_door")):
+        assert study.seeds == (0, 1, 2) and set(study.methods) == {"dair", "attention"}
+        assert study.methods["dair"].settings == grid.methods["dair"].settings
+        assert study.methods["attention"].settings == grid.methods["attention"].settings
+        for run in study.runs():  # the pilot's schedule, 500k updates, a curve point every 50k on 50 episodes
+            assert run.training == chosen.training
+            rate = run.training["gradient_steps"] / (run.training["n_envs"] * run.training["train_freq"])
+            assert run.task.budget * rate == 500_000 and run.evaluation["curve_every"] * rate == 50_000
+            assert run.evaluation["episodes"] == 200 and run.evaluation["curve_episodes"] == 50
+            assert run.evaluation["seed"] == grid.evaluation["seed"] and run.study.input_scale == 10.0
+        tests = {(test.metric, test.greater, test.than, test.task, test.seeds) for test in study.planned_tests}
+        assert tests == {("success_rate", "dair", "attention", task, (0, 1, 2)),
+                         ("domination_rate", "attention", "dair", task, (0, 1, 2))}  # fmt: skip
+    grid_door_id, grid_door_kwargs = grid.tasks["push_door"].env()  # the grid's door task with the sparse reward
+    assert door.tasks["push_door"].env() == (grid_door_id, {**grid_door_kwargs, "reward_type": "sparse"})
+    assert door.continues == {}
+    # Rearrange: the pilot's task and 1-disc stage, a longer 2-disc stage; DAIR seed 0 is the pilot's run going on
+    (source,) = rearrange.continues.values()
+    assert rearrange.continues == {"rearrange_2disc/dair/seed0": str(chosen.directory(pilot.output_dir))}
+    dair0 = next(run for run in rearrange.runs() if run.key == "rearrange_2disc/dair/seed0")
+    assert dair0.continues_from == Path(source)
+    assert extension_problems(chosen.settings(), dair0.settings()) == []
+    assert rearrange.tasks["rearrange_2disc"].curriculum[0] == chosen.task.curriculum[0]
 
 
 def test_relative_continues_folders_are_read_against_the_project_of_the_output_folder(tmp_path):
