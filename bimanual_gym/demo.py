@@ -1,6 +1,7 @@
 """Scripted rollouts of a task: a picture of the scene and the paper's metrics.
 
 python -m bimanual_gym.demo --env BimanualRearrange-v0 --n-objects 2 --episodes 5 --image outputs/scene.png
+python -m bimanual_gym.demo --montage docs/images/tasks.png     # every task's scene in one picture, no rollouts
 """
 
 from __future__ import annotations
@@ -47,7 +48,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--image", type=Path, default=None, help="PNG of the final scene of the first episode")
+    parser.add_argument("--montage", type=Path, default=None,
+                        help="instead of rollouts: a PNG of every task's scene after a reset")  # fmt: skip
+    parser.add_argument("--tile-size", type=int, nargs=2, default=(240, 180), metavar=("WIDTH", "HEIGHT"),
+                        help="size of one task's frame in the montage, pixels")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.montage is not None:
+        from bimanual_gym.montage import save_montage
+
+        width, height = args.tile_size
+        print(save_montage(args.montage, bimanual_gym.ENV_IDS, width, height, seed=args.seed))
+        return
     summary = run(args.env, args.n_objects, args.episodes, args.seed, args.image)
     header = {"env": args.env} | ({"n_objects": args.n_objects} if args.env in OBJECT_COUNT_IDS else {})
     print(json.dumps(header | {key: _round(value) for key, value in summary.items()}))

@@ -1,4 +1,4 @@
-"""Same seed, same result: fixed-seed CPU training runs are bit-identical (README, "Reproducibility")."""
+"""Same seed, same result: fixed-seed CPU training runs are bit-identical (docs/usage.md, "Reproducibility")."""
 
 import gymnasium as gym
 import torch as th

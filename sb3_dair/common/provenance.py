@@ -1,6 +1,6 @@
 """What a result depends on besides the code and its settings: library versions and the CPU's instruction set.
 
-Fixed-seed training is bit-identical only on the same combination (README, "Reproducibility"): torch picks its
+Fixed-seed training is bit-identical only on the same combination (docs/usage.md, "Reproducibility"): torch picks its
 kernels by the CPU's capability (AVX2, AVX-512), so the same study run gave another learning curve on an AVX2 EPYC
 than on the AVX-512 Xeon it first ran on, while the saved model evaluated identically on both. The study's
 ``result.json``, the main job's ``metrics.json`` and every benchmark report record it next to their results (the

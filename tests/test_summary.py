@@ -1,0 +1,110 @@
+"""The figures of the README and of docs/results.md and docs/preset_search.md are the committed results': the summary
+table is what ``study report --summary`` makes of the per-run files, and every number of the preset search's table is
+the committed runs'."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from sb3_dair.study.report import collect
+from sb3_dair.study.schema import StudyError, load_study
+from sb3_dair.study.summary import SUMMARY_FILE, pooled_runs, summary_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
+SUMMARY_STUDIES = ("cpu_repro", "cpu_repro_extra_seeds")  # the README's: its command names them in this order
+
+
+def studies(*names: str) -> list:
+    return [load_study(ROOT / "studies" / f"{name}.yaml") for name in names]
+
+
+def output_dirs(loaded: list) -> list[Path]:
+    return [ROOT / study.output_dir for study in loaded]
+
+
+@pytest.fixture(scope="module")
+def summary() -> str:
+    loaded = studies(*SUMMARY_STUDIES)
+    return summary_markdown(loaded, pooled_runs(loaded, output_dirs(loaded)))
+
+
+def test_committed_summary_is_regenerated_from_the_per_run_files(summary):
+    assert summary == (ROOT / "results" / "summary" / SUMMARY_FILE).read_text()
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/results.md"])
+def test_documents_show_the_generated_summary_table(summary, doc):
+    table = summary.split("\n\n")[0]
+    assert table in (ROOT / doc).read_text(), f"{doc}: its summary table is not results/summary/{SUMMARY_FILE}'s"
+
+
+def test_summary_pools_the_extra_seeds_as_seeds_of_the_grid(summary):
+    cells = [[cell.strip() for cell in line.strip("|").split("|")] for line in summary.splitlines()[2:] if line]
+    seeds = {(row[0], row[1]): row[2] for row in cells if len(row) > 2}
+    assert seeds[("rearrange_2disc", "DAIR")] == seeds[("rearrange_2disc", "Attention")] == "8"  # seeds 0-2 and 3-7
+    assert seeds[("rearrange_2disc", "MADDPG+MLP")] == seeds[("push_door", "DAIR")] == "3"  # the grid's alone
+
+
+def test_runs_of_other_settings_are_not_pooled():
+    """The preset search's step 1 runs the grid's task and methods with another budget: not more seeds of the grid."""
+    loaded = studies("cpu_repro", "search_rearrange")
+    with pytest.raises(StudyError, match="rearrange_2disc/dair: studies cpu_repro and search_rearrange"):
+        pooled_runs(loaded, output_dirs(loaded))
+
+
+# -- docs/preset_search.md -------------------------------------------------------------------------------------------
+
+PRESET_SEARCH = ROOT / "docs" / "preset_search.md"
+
+
+def preset_rows() -> list[list[str]]:
+    """The cells of the preset search table's data rows."""
+    lines = [line for line in PRESET_SEARCH.read_text().splitlines() if line.startswith("| ")]
+    return [[cell.strip() for cell in line.strip("|").split("|")] for line in lines[1:]]  # the first is the header
+
+
+def test_preset_search_table_is_the_committed_runs():
+    rows = preset_rows()
+    assert len(rows) == 12
+    for step, task, changed, budget, dair, attention, _, study_file in rows:
+        study = load_study(ROOT / "studies" / study_file.strip("`"))
+        task = task.strip("`")
+        assert f"{study.tasks[task].budget // 1000}k" == budget, (step, budget)
+        methods = re.findall(r"`(\w+[\w-]*)`", changed.partition("(methods")[2]) or ["dair", "attention"]
+        success = {
+            row["method"]: f"{row['final']['success_rate']:.2f}"
+            for row in collect(study, ROOT / study.output_dir)
+            if row["task"] == task and row["seed"] == 0 and row["status"] == "finished"
+        }
+        assert [success[method] for method in methods] == [dair, attention], (step, task, changed)
+
+
+def test_one_disc_learning_point_quoted_in_the_preset_search():
+    """'One disc alone first reaches 0.8 success on the dair_coef sweep's learning curves after 50-100k env steps'."""
+    first = []
+    for path in sorted((ROOT / "results" / "sweep_dair_coef" / "runs").glob("*/*/seed*/result.json")):
+        curve = json.loads(path.read_text())["curve"]
+        first.append(next(point["num_timesteps"] for point in curve if point["success_rate"] >= 0.8))
+    assert f"after {min(first) // 1000}-{max(first) // 1000}k env steps" in " ".join(PRESET_SEARCH.read_text().split())
+
+
+def test_main_job_figures_quoted_in_the_readme():
+    metrics = [json.loads((ROOT / f"results/main_job/seed{k}/metrics.json").read_text()) for k in range(3)]
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    success = [f"{m['success_rate']:.2f}" for m in metrics]
+    assert f"seeds 0, 1 and 2 reached {success[0]}, {success[1]} and {success[2]} success" in readme
+    assert f"in {metrics[0]['minutes']:.1f} and {metrics[1]['minutes']:.1f} minutes" in readme
+    assert f"and {metrics[2]['minutes']:.1f} minutes" in readme
+
+
+def test_report_of_several_studies_refuses_one_output_folder_for_all(tmp_path, capsys):
+    from sb3_dair.study.__main__ import main
+
+    paths = [str(ROOT / "studies" / f"{name}.yaml") for name in SUMMARY_STUDIES]
+    assert main(["report", *paths, "--out", str(tmp_path)]) == 2
+    assert "--out names one study's output folder" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
