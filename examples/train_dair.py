@@ -30,7 +30,8 @@ from sb3_dair import CPU_ENV_ID, CPU_N_ENVS, SAC, DairPolicy, cpu_env_kwargs, cp
 from sb3_dair.callbacks import AtomicCheckpointCallback, BimanualMetricsCallback
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual
-from sb3_dair.tools.files import atomic_write_text, save_model
+from sb3_dair.tools.files import atomic_write_text
+from sb3_dair.tools.slim_model import save_model
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,chance,heatmap,attention,video,curves} ...``.
+"""Command line of sb3_dair: ``python -m sb3_dair {evaluate,chance,heatmap,attention,video,curves,slim} ...``.
 
 - ``evaluate MODEL [MODEL ...] --env ID``: deterministic episodes scored with the paper's criteria (success,
   domination, conflict, contact, finish steps), a table on stdout (mean +- std over episodes per model, and over models
@@ -13,10 +13,14 @@
 - ``video MODEL --env ID --output MP4|GIF [--attention]``: an offscreen-rendered rollout, optionally with attention
   bars.
 - ``curves RUN [RUN ...] --output PNG``: learning curves from runs' ``progress.csv``, TensorBoard or monitor logs.
+- ``slim MODEL [MODEL ...]``: convert full model zips to slim (policy-only) ones in place, each only once its slim copy
+  is verified (the acting weights byte for byte, the data, the same actions); a refused file is left as it is
+  (:mod:`sb3_dair.tools.slim_model`).
 
-Models are loaded without running code from the zip (``--trust-model`` opts in to SB3's pickles), with their run's
-VecNormalize statistics when they have some, and only onto the task they record (``--allow-other-task`` overrides);
-``--env-kwargs`` values are literals, never code (:mod:`sb3_dair.tools.args`). ``--num-threads`` sets torch's threads
+Models, full or slim zips, are loaded without running code from the zip (``--trust-model`` opts in to SB3's
+pickles), with their run's VecNormalize statistics when they have some, and only onto the task they record
+(``--allow-other-task`` overrides); ``--env-kwargs`` values are literals, never code (:mod:`sb3_dair.tools.args`).
+``--num-threads`` sets torch's threads
 (``--threads``: deprecated alias).
 
 Errors in the inputs (missing or corrupt model files, a model that does not fit the env or was trained on another
@@ -323,6 +327,24 @@ def cmd_curves(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_slim(args: argparse.Namespace) -> int:
+    from sb3_dair.tools.slim_model import SlimConversionError, convert_file
+
+    before = after = refused = 0
+    for path in args.models:
+        try:
+            done = convert_file(path)
+        except (SlimConversionError, FileNotFoundError, ValueError) as error:
+            print(f"error: {error} (left unchanged)", file=sys.stderr)
+            refused += 1
+            continue
+        before, after = before + done.before, after + done.after
+        what = "already slim" if done.already_slim else f"{done.before:,} -> {done.after:,} bytes, verified"
+        print(f"{done.path}: {what}")
+    print(f"{len(args.models) - refused} file(s) slim: {before:,} -> {after:,} bytes; {refused} refused")
+    return 2 if refused else 0
+
+
 def _trust(args: argparse.Namespace) -> dict[str, bool]:
     return {"trust_model": args.trust_model, "allow_other_task": args.allow_other_task}
 
@@ -398,6 +420,10 @@ def build_parser() -> argparse.ArgumentParser:
     curves.add_argument("--title")
     curves.add_argument("--output", type=Path, required=True, help="PNG file")
     curves.set_defaults(func=cmd_curves)
+
+    slim = commands.add_parser("slim", help="convert full model zips to slim (policy-only) ones in place, verified")
+    slim.add_argument("models", nargs="+", metavar="MODEL", help="model zips (a slim one is left as it is)")
+    slim.set_defaults(func=cmd_slim)
     return parser
 
 

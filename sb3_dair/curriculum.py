@@ -61,7 +61,7 @@ from sb3_dair.tools.files import (
     truncate_progress,
     truncate_rows,
 )
-from sb3_dair.tools.model_files import read_raw_data
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.options import add_threads_arg, set_threads
 from sb3_dair.tools.run_files import load_replay_buffer
 from sb3_dair.tools.task_record import remember_task
@@ -105,7 +105,7 @@ def checkpoint_problem(path: Path) -> str | None:
                 return f"corrupt member {bad}"
             if "policy.pth" not in archive.namelist():
                 return "no policy weights"
-        read_raw_data(path)
+        ModelFile.open(path)  # a slim file passes: the zoo refuses to train it, naming it
     except (zipfile.BadZipFile, OSError, ValueError) as error:
         return str(error)
     return None
@@ -190,7 +190,7 @@ def _cut_logs(run: _StageRun) -> None:
         return
     # a checkpoint written by another tool: cut by step counts
     truncate_progress(run.folder / "progress.csv", run.done_steps)
-    n_envs = int(read_raw_data(run.start_from).get("n_envs", 1))
+    n_envs = int(ModelFile.open(run.start_from).raw.get("n_envs", 1))
     for monitor in run.folder.glob("*.monitor.csv"):
         truncate_monitor(monitor, run.done_steps // n_envs)
 

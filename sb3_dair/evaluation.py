@@ -1,8 +1,9 @@
 """Deterministic evaluation episodes of any SB3 model on a bimanual_gym env, scored with the paper's criteria.
 
-- :func:`load_model` loads a saved model of any supported algorithm (detected from the zip) without running code from
-  the file, onto the env's object count through :func:`sb3_dair.transfer` for DAIR models, with its run's
-  VecNormalize statistics, and with clear errors for missing, corrupt or unfit models and models of another task.
+- :func:`load_model` loads a saved model of any supported algorithm (detected from the zip), full or slim, without
+  running code from the file, onto the env's object count through :func:`sb3_dair.transfer` for DAIR models, with
+  its run's VecNormalize statistics, and with clear errors for missing, corrupt or unfit models and models of
+  another task.
 - :func:`run_episode` plays one episode and keeps its step infos, and optionally the attention of a DAIR model and the
   rendered frames (for heatmaps and videos).
 - :func:`evaluate_episodes` / :func:`evaluate_bimanual` score episodes with :mod:`bimanual_gym.metrics`.
@@ -22,31 +23,30 @@ from stable_baselines3.common.vec_env import VecNormalize
 from tqdm import tqdm
 
 from bimanual_gym.metrics import DEFAULT_CONFLICT_DISTANCE, EpisodeMetrics, episode_metrics, summarize
-from sb3_dair.tools.algorithms import ALGORITHMS, algorithm_class, detect_algorithm
-from sb3_dair.tools.model_files import UntrustedModelError, load_zip, read_raw_data, resolve_model_path, saved_spaces
+from sb3_dair.tools.algorithms import ALGORITHMS, algorithm_class
+from sb3_dair.tools.model_files import UntrustedModelError
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.run_files import find_vecnormalize, load_vecnormalize
 from sb3_dair.tools.task_record import check_task
 
 
-def read_model_data(path: str | os.PathLike) -> dict[str, Any]:
+def read_model_data(path: str | os.PathLike | ModelFile) -> dict[str, Any]:
     """The saved spaces of a model (rebuilt without reading any pickle), with ``algo`` (the detected algorithm or
-    ``None``), ``policy_module`` and ``raw`` (the zip's JSON data as stored) added.
+    ``None``), ``policy_module``, ``kind`` (``"full"`` or ``"slim"``) and ``raw`` (the zip's JSON data as stored)
+    added: a summary of :class:`~sb3_dair.tools.model_zip.ModelFile`.
 
     :raises FileNotFoundError: no such file
     :raises ValueError: the file is not an SB3 model zip (corrupt, truncated, or another kind of file), or its spaces
         cannot be rebuilt without their pickles (:class:`~sb3_dair.tools.model_files.UntrustedModelError`)
     """
-    path = resolve_model_path(path)
-    raw = read_raw_data(path)
-    observation_space, action_space = saved_spaces(raw, path)
-    policy = raw.get("policy_class")
-    module = str(policy.get("__module__", "")) if isinstance(policy, dict) else ""
+    file = ModelFile.open(path)
     return {
-        "observation_space": observation_space,
-        "action_space": action_space,
-        "algo": detect_algorithm(module),
-        "policy_module": module,
-        "raw": raw,
+        "observation_space": file.observation_space,
+        "action_space": file.action_space,
+        "algo": file.algo,
+        "policy_module": file.policy_module,
+        "kind": file.kind,
+        "raw": file.raw,
     }
 
 
@@ -89,7 +89,7 @@ def statistics_fit(statistics: VecNormalize, observation_space: gym.Space) -> bo
 
 
 def load_model(
-    path: str | os.PathLike,
+    path: str | os.PathLike | ModelFile,
     env: gym.Env,
     algo: str = "auto",
     device: str = "cpu",
@@ -98,14 +98,16 @@ def load_model(
 ) -> tuple[BaseAlgorithm, str, bool]:
     """Load a saved model for evaluation on ``env``, without running code from the file.
 
-    No pickle of the zip is read unless ``trust_model`` (:mod:`sb3_dair.tools.model_files`). A DAIR model saved
+    The zip is read once (:class:`~sb3_dair.tools.model_zip.ModelFile`), full or slim (policy-only, see
+    :mod:`sb3_dair.tools.slim_model`: a slim file's model acts the same and refuses to train). No pickle of the zip
+    is read unless ``trust_model`` (:mod:`sb3_dair.tools.model_files`). A DAIR model saved
     with another number of objects is loaded through :func:`sb3_dair.transfer`; every other model must have been
     trained on exactly the env's observation and action spaces. A model that records another task than the env's is
     refused unless ``allow_other_task``. When the model's run normalised its observations (``VecNormalize``), the
     statistics are found beside it (:func:`~sb3_dair.tools.run_files.find_vecnormalize`) and the returned model is
     a :class:`NormalizedModel` that applies them; missing statistics are an error.
 
-    :param path: the model zip
+    :param path: the model zip (or the :class:`~sb3_dair.tools.model_zip.ModelFile` already read)
     :param env: the (plain, single) env it will run on
     :param algo: an :data:`~sb3_dair.tools.algorithms.ALGORITHMS` name, or ``"auto"`` to detect it from the zip
     :param device: torch device
@@ -116,39 +118,39 @@ def load_model(
     :raises ValueError: corrupt file, undetectable algorithm, a model that does not fit the env or was trained on
         another task, or one that cannot be loaded without its pickles
     """
-    path = resolve_model_path(path)
-    data = read_model_data(path)
+    file = ModelFile.open(path)  # read once: every check below and the loading use it
+    path = file.path
     if algo == "auto":
-        if data["algo"] is None:
+        if file.algo is None:
             raise ValueError(
-                f"cannot detect the algorithm of {path} (policy class from {data['policy_module']!r}); "
+                f"cannot detect the algorithm of {path} (policy class from {file.policy_module!r}); "
                 f"pass --algo, one of {sorted(ALGORITHMS)}"
             )
-        algo = data["algo"]
+        algo = file.algo
     cls = algorithm_class(algo)
-    if data["algo"] is not None and algorithm_class(data["algo"]) is not cls:
-        raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): it is a {data['algo']} model")
-    if data["action_space"] != env.action_space:
-        mismatch = _space_mismatch("action space", data["action_space"], env.action_space)
+    if file.algo is not None and algorithm_class(file.algo) is not cls:
+        raise ValueError(f"cannot load {path} as {cls.__name__} (--algo {algo}): it is a {file.algo} model")
+    if file.action_space != env.action_space:
+        mismatch = _space_mismatch("action space", file.action_space, env.action_space)
         raise ValueError(f"model {path} does not fit the env: {mismatch}")
-    check_task(data["raw"], env, path, allow_other_task)
-    transferred = data["observation_space"] != env.observation_space
-    if transferred and not ALGORITHMS[data["algo"] or algo].transfers_object_counts:
+    check_task(file.raw, env, path, allow_other_task)
+    transferred = file.observation_space != env.observation_space
+    if transferred and not ALGORITHMS[file.algo or algo].transfers_object_counts:
         raise ValueError(
             f"model {path} does not fit the env: "
-            f"{_space_mismatch('observation space', data['observation_space'], env.observation_space)}. "
+            f"{_space_mismatch('observation space', file.observation_space, env.observation_space)}. "
             "Only DAIR models run on another object count; check --env and --env-kwargs (e.g. n_objects)"
         )
-    statistics_path = find_vecnormalize(path, data["raw"], env.spec.id if env.spec else None)
+    statistics_path = find_vecnormalize(path, file.raw, env.spec.id if env.spec else None)
     if transferred:
         from sb3_dair.dair.transfer import transfer
 
         with warnings.catch_warnings():  # the task was checked (and warned about) above
             warnings.filterwarnings("ignore", message=".*does not record the task")
-            model = transfer(str(path), env, device=device, trust_model=trust_model, allow_other_task=True)
+            model = transfer(file, env, device=device, trust_model=trust_model, allow_other_task=True)
     else:
         try:
-            model = load_zip(cls, path, env, trust_model=trust_model, device=device)
+            model = file.load(cls, env, trust_model=trust_model, device=device)
         except UntrustedModelError:
             raise
         except Exception as error:  # a zip of another algorithm, or unreadable weights

@@ -17,8 +17,9 @@ A manifest::
       Attention:
         models: {2: [a2_seed0.zip, a2_seed1.zip], 3: [a3_seed0.zip]}  # trained object count -> one zip per seed
 
-Models are loaded with :func:`sb3_dair.evaluation.load_model`: DAIR / Attention models run on another object count
-(:func:`sb3_dair.transfer`); fixed-input models (SAC+MLP, MADDPG+MLP) only on their own, other cells are ``n/a``.
+Models, full or slim (policy-only) files, are loaded with :func:`sb3_dair.evaluation.load_model`: DAIR / Attention
+models run on another object count (:func:`sb3_dair.transfer`); fixed-input models (SAC+MLP, MADDPG+MLP) only on
+their own, other cells are ``n/a``.
 No pickle of a model file is read unless ``--trust-model``; a model that records another task is refused unless
 ``--allow-other-task``. The whole manifest (keys, types, every model file) is checked before the first episode, and
 the table files are rewritten after every cell, so an interrupted run keeps the cells it finished.
@@ -38,10 +39,11 @@ import gymnasium as gym
 
 import bimanual_gym
 from bimanual_gym.metrics import aggregate
-from sb3_dair.evaluation import evaluate_bimanual, load_model, read_model_data
+from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.tools.algorithms import ALGORITHMS
 from sb3_dair.tools.config_files import read_yaml
 from sb3_dair.tools.files import atomic_write_text
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.options import add_threads_arg, add_trust_args, parse_env_kwargs, set_threads
 from sb3_dair.tools.tables import frame
 from sb3_dair.tools.tables import to_markdown as to_table_markdown
@@ -175,7 +177,7 @@ def check_manifest(manifest: Any, base: str | Path = ".") -> Manifest:
         except ValueError as error:
             raise ValueError(f"method {name!r}: {error}") from error
     for path in (path for method in models.values() for paths in method.values() for path in paths):
-        read_model_data(path)  # missing, corrupt or unreadable files are found now, not when their cell comes
+        ModelFile.open(path)  # missing, corrupt or unreadable files are found now, not when their cell comes
     return Manifest(
         env=env_id,
         settings=settings,
@@ -196,11 +198,11 @@ def evaluate_cell(
     """
     summaries, successes = [], []
     for path in paths:
-        data = read_model_data(path)
-        transferable = data["algo"] is not None and ALGORITHMS[data["algo"]].transfers_object_counts
-        if data["observation_space"] != env.observation_space and not transferable:
+        file = ModelFile.open(path)
+        transferable = file.algo is not None and ALGORITHMS[file.algo].transfers_object_counts
+        if file.observation_space != env.observation_space and not transferable:
             return None
-        model, _, _ = load_model(path, env, **load_kwargs)
+        model, _, _ = load_model(file, env, **load_kwargs)
         summary = evaluate_bimanual(model, env, n_episodes=episodes, seed=seed)
         summaries.append(summary)
         successes.append(float(summary["success_rate"]))

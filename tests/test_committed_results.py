@@ -107,10 +107,10 @@ MODELS_WITHOUT_TASK = {
 
 
 def test_only_the_documented_models_lack_their_task_record():
-    from sb3_dair.tools.model_files import read_raw_data
+    from sb3_dair.tools.model_zip import ModelFile
     from sb3_dair.tools.task_record import TASK_KEY
 
     models = sorted((ROOT / "results").glob("**/model.zip"))
-    without = {str(path.relative_to(ROOT / "results")) for path in models if TASK_KEY not in read_raw_data(path)}
+    without = {str(path.relative_to(ROOT / "results")) for path in models if TASK_KEY not in ModelFile.open(path).raw}
     assert without == MODELS_WITHOUT_TASK
     assert "Eight committed models were saved before" in (ROOT / "docs" / "results.md").read_text()

@@ -111,6 +111,8 @@ def test_sigkill_at_several_points_loses_nothing(tmp_path):
         assert rows[: len(kept)] == kept  # nothing logged before a checkpoint is lost
     with open(stage / "0.monitor.csv") as file:
         episodes = list(csv.DictReader(line for line in file if not line.startswith("#")))
-    from sb3_dair.tools.model_files import read_raw_data
+    from sb3_dair.tools.model_zip import ModelFile
 
-    assert len(episodes) == read_raw_data(stage / f"{ENV}.zip")["_episode_num"]  # one monitor row per counted episode
+    assert (
+        len(episodes) == ModelFile.open(stage / f"{ENV}.zip").raw["_episode_num"]
+    )  # one monitor row per counted episode

@@ -23,7 +23,7 @@ from sb3_dair.study.methods import check_study
 from sb3_dair.study.report import collect, curve_groups
 from sb3_dair.study.run import _comparable, execute_run_safely
 from sb3_dair.study.schema import PlannedTest
-from sb3_dair.tools.model_files import read_raw_data
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.task_record import TASK_KEY
 
 STUDIES = Path(__file__).resolve().parent.parent / "studies"
@@ -289,7 +289,7 @@ def test_tiny_study_runs_end_to_end_on_ray(tmp_path):
         assert {"model.zip", "result.json", "curve.csv", "metrics.csv"} <= {p.name for p in folder.iterdir()}
         assert not (folder / "checkpoint").exists()  # replay buffers are removed once the run is finished
         # every model records its task, stock SB3 SAC's too, so that evaluate can refuse it on another one
-        assert read_raw_data(folder / "model.zip")[TASK_KEY]["env_id"] == CPU_ENV_ID
+        assert ModelFile.open(folder / "model.zip").raw[TASK_KEY]["env_id"] == CPU_ENV_ID
         curve = _read_csv(folder / "curve.csv")
         assert [int(row["num_timesteps"]) for row in curve] == [100, 200, 300]
         assert 0.0 <= float(curve[-1]["success_rate"]) <= 1.0
@@ -374,7 +374,7 @@ def test_an_interrupted_run_resumes_from_its_checkpoint_with_its_replay_buffer(t
 
 def test_a_run_repeats_bit_for_bit_on_the_same_machine(tmp_path):
     """The same run twice on one machine: the same learning curve, final criteria, transfer and weights; only the
-    wall times differ (across CPUs float results need not agree: docs/results.md, step 7)."""
+    wall times differ (across CPUs float results need not agree: docs/preset_search.md, step 7)."""
     study = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}}, seeds=[0])
     run = study.runs()[0]
     first, second = (execute_run(run, tmp_path / name, verbose=0) for name in ("first", "second"))

@@ -16,7 +16,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.type_aliases import GymEnv
 
 from bimanual_gym.layout import EntityLayout
-from sb3_dair.tools.model_files import load_zip, read_raw_data, resolve_model_path, saved_spaces
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.task_record import check_task
 
 AlgoT = TypeVar("AlgoT", bound=BaseAlgorithm)
@@ -44,17 +44,21 @@ def check_transferable(
 
 
 def load_transferred(
-    algo_class: type[AlgoT], path: str | os.PathLike, env: GymEnv | str, allow_other_task: bool = False, **kwargs: Any
+    algo_class: type[AlgoT],
+    path: str | os.PathLike | ModelFile,
+    env: GymEnv | str,
+    allow_other_task: bool = False,
+    **kwargs: Any,
 ) -> AlgoT:
     """Load a model of ``algo_class`` saved with ``M`` objects onto ``env`` with ``M'`` objects: what
     :func:`sb3_dair.dair.transfer.transfer` does for :class:`sb3_dair.SAC`, with its arguments (``trust_model``,
-    ``device`` and the others in ``kwargs`` go to :func:`sb3_dair.tools.model_files.load_zip`)."""
+    ``device`` and the others in ``kwargs`` go to :meth:`sb3_dair.tools.model_zip.ModelFile.load`). ``path`` may be
+    a :class:`~sb3_dair.tools.model_zip.ModelFile` already read, e.g. a model held in memory, and a slim file: its
+    model acts, but does not train."""
     if isinstance(env, str):
         env = gym.make(env)
-    path = resolve_model_path(path)
-    raw = read_raw_data(path)
-    observation_space, action_space = saved_spaces(raw, path)
-    check_transferable(observation_space, action_space, env.observation_space, env.action_space)
-    check_task(raw, env, path, allow_other_task)
+    file = ModelFile.open(path)
+    check_transferable(file.observation_space, file.action_space, env.observation_space, env.action_space)
+    check_task(file.raw, env, file.path, allow_other_task)
     custom_objects = {**kwargs.pop("custom_objects", {}), "observation_space": env.observation_space}
-    return load_zip(algo_class, path, env, custom_objects=custom_objects, **kwargs)  # type: ignore[return-value]
+    return file.load(algo_class, env, custom_objects=custom_objects, **kwargs)  # type: ignore[return-value]

@@ -16,6 +16,7 @@ from sb3_dair.common.transfer import load_transferred
 from sb3_dair.common.utils import frozen
 from sb3_dair.dair.policies import DairPolicy
 from sb3_dair.dair.step import EAGER_PASSES, compiled_passes, planned_updates
+from sb3_dair.tools.model_zip import RefusesSlimTraining
 from sb3_dair.tools.task_record import RemembersTask
 from sb3_dair.validation import check_policy_class, check_sac_arguments
 
@@ -32,7 +33,7 @@ def check_compile(compile: object) -> bool | str:
     return compile  # type: ignore[return-value]
 
 
-class SAC(RemembersTask, sb3.SAC):
+class SAC(RefusesSlimTraining, RemembersTask, sb3.SAC):
     """Soft Actor-Critic for ``N`` cooperating agents with Disentangled Attention Intrinsic Regularization (DAIR).
 
     Paper: "DAIR: Disentangled Attention Intrinsic Regularization for Safe and Efficient Bimanual Manipulation"

@@ -16,10 +16,11 @@ from stable_baselines3.common.type_aliases import GymEnv
 from sb3_dair.common.transfer import check_transferable as check_transferable  # re-exported: it was defined here
 from sb3_dair.common.transfer import load_transferred
 from sb3_dair.dair.sac import SAC
+from sb3_dair.tools.model_zip import ModelFile
 
 
 def transfer(
-    path: str | os.PathLike,
+    path: str | os.PathLike | ModelFile,
     env: GymEnv | str,
     device: str = "auto",
     trust_model: bool = False,
@@ -29,10 +30,11 @@ def transfer(
     """Load a :class:`sb3_dair.SAC` model saved with ``M`` objects onto ``env`` with ``M'`` objects.
 
     The weights, optimiser states and temperatures are loaded; the replay buffer starts empty (it is not part of the
-    zip; its transitions would have the old width). Continue training (curriculum) with ``model.learn(...)``. No
+    zip; its transitions would have the old width). Continue training (curriculum) with ``model.learn(...)``. A slim
+    (policy-only) file transfers too, to act: its model refuses ``learn`` (:mod:`sb3_dair.tools.slim_model`). No
     pickle of the zip is read unless ``trust_model`` (see :mod:`sb3_dair.tools.model_files`).
 
-    :param path: path of the saved model (``model.save(path)``)
+    :param path: path of the saved model (``model.save(path)``), or a :class:`~sb3_dair.tools.model_zip.ModelFile`
     :param env: the target env (an env id, a gymnasium env or a VecEnv)
     :param device: device of the loaded model
     :param trust_model: let SB3 unpickle the zip's objects (runs code from the file: only for files you trust)

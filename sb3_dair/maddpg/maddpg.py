@@ -15,6 +15,7 @@ from stable_baselines3.td3.td3 import TD3
 
 from sb3_dair.common.utils import frozen
 from sb3_dair.maddpg.policies import MADDPGPolicy, MlpPolicy, MultiAgentActor, MultiAgentCritic, MultiInputPolicy
+from sb3_dair.tools.model_zip import RefusesSlimTraining
 from sb3_dair.tools.task_record import RemembersTask
 from sb3_dair.validation import check_agent_count, check_maddpg_arguments, check_policy_class
 
@@ -23,7 +24,7 @@ SelfMADDPG = TypeVar("SelfMADDPG", bound="MADDPG")
 OtherActions = Literal["buffer", "current"]
 
 
-class MADDPG(RemembersTask, TD3):
+class MADDPG(RefusesSlimTraining, RemembersTask, TD3):
     """
     Multi-Agent Deep Deterministic Policy Gradient (MADDPG) for a joint action space.
 

@@ -60,14 +60,6 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {value!r}")
 
 
-def atomic_save_model(model: BaseAlgorithm, path: str | Path) -> None:
-    """``model.save`` to a temp file, then ``os.replace`` onto ``path`` (a ``.zip``)."""
-    path = Path(path)
-    temp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(temp)
-    os.replace(temp, path)
-
-
 def save_checkpoint(model: BaseAlgorithm, folder: str | Path, state: dict[str, Any]) -> Path:
     """Write a checkpoint of ``model`` (with its replay buffer and VecNormalize statistics, if any) and ``state``
     into ``folder``; returns the checkpoint directory."""

@@ -9,8 +9,9 @@ Files of a run (``<output_dir>/runs/<task>/<method>/seed<k>/``)::
                        reached; result.json's curve also has goals reached by region)
     metrics.csv        final evaluation on the target task and the transfer evaluations (one row per object count,
                        criteria and goals reached)
-    model.zip          the final model (no replay buffer): ``python -m sb3_dair evaluate model.zip ...``
-    stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum)
+    model.zip          the final model, slim (policy-only, ~0.24 MB for DAIR; :mod:`sb3_dair.tools.slim_model`):
+                       ``python -m sb3_dair evaluate model.zip ...``, heatmaps, videos, transfer; not trainable
+    stage<k>.zip       the model at the end of curriculum stage k (methods with a curriculum), slim as well
     checkpoint/        the resumable checkpoint of an unfinished run (model, replay buffer, state), see
                        :mod:`sb3_dair.study.checkpoint`; deleted when the run finishes (kept with
                        ``keep_checkpoints: true``); never committed
@@ -25,6 +26,10 @@ checkpoint's weights, optimiser states, temperatures, counters and random genera
 empty and is refilled by the current policy for ``learning_starts`` env steps without gradient updates (those steps
 are env samples like any other: they count in ``num_timesteps`` and the budget), then training goes on.
 ``result.json`` lists every warm resume in ``warm_resumes``.
+
+The runner reads none of its slim model files back: a stage starts from the previous stage's model in memory, or,
+when a call resumes at the end of a stage, from the checkpoint written then (``checkpoint/``, else ``resume.ckpt``);
+the transfer evaluations load the slim ``model.zip``, as a user would.
 """
 
 from __future__ import annotations
@@ -53,7 +58,6 @@ from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.checkpoint import (
     FAILED_FILE,
     RESULT_FILE,
-    atomic_save_model,
     atomic_write_json,
     atomic_write_text,
     load_checkpoint,
@@ -71,6 +75,8 @@ from sb3_dair.study.continuation import (
 from sb3_dair.study.methods import ALGORITHM_CLASSES, build_model, demonstrations_misfit
 from sb3_dair.study.schema import RunSpec
 from sb3_dair.study.slim_checkpoint import SLIM_FILE, load_slim_checkpoint, read_slim_state, save_slim_checkpoint
+from sb3_dair.tools.model_zip import ModelFile
+from sb3_dair.tools.slim_model import save_model
 
 CURVE_COLUMNS = (
     "num_timesteps", "stage", "stage_n_objects", *CRITERIA, "goals_reached", "untouched_episodes", "episodes",
@@ -344,8 +350,9 @@ def execute_run(
     model: BaseAlgorithm | None = None
     refill = 0
     first = state["stage"] + (1 if state["stage_complete"] else 0)
-    if saved is not None and state["stage_complete"] and first == len(stages):
-        env = _make_env(run, stages[-1].n_objects, 1, run.seed)
+    if saved is not None and state["stage_complete"]:
+        # The model at the end of its last stage, from its checkpoint: the final model, or the next stage's start
+        env = _make_env(run, stages[state["stage"]].n_objects, 1, run.seed)
         if warm:
             model, _ = _warm_resume(run, env, slim_path, state, verbose)
         else:
@@ -372,9 +379,10 @@ def execute_run(
         else:
             from sb3_dair.dair.transfer import transfer
 
-            # Weights, optimiser states and temperatures carry over; the replay buffer restarts empty, so wait for
-            # learning_starts new samples before updating.
-            model = transfer(str(folder / f"stage{index}.zip"), env, device=device)
+            # Weights, optimiser states and temperatures carry over (the previous stage's model, in memory: the stage
+            # zips are slim); the replay buffer restarts empty, so wait for learning_starts new samples before updating.
+            assert model is not None, "a stage after the first starts from the previous stage's model"
+            model = transfer(ModelFile.of_model(model, folder / f"stage{index}.zip"), env, device=device)
             _set_compile(model, study.resources["compile"])
             model.learning_starts = model.num_timesteps + training["learning_starts"]  # type: ignore[attr-defined]
             model.set_random_seed(run.seed + 1000 * index)
@@ -388,8 +396,8 @@ def execute_run(
         if remaining > 0:
             model.learn(remaining, callback=[callback, *callbacks], reset_num_timesteps=False)
         state.update(stage_complete=True, train_seconds=callback.train_seconds())
-        if index + 1 < len(stages):  # the next stage starts from it; the last stage's model is model.zip
-            atomic_save_model(model, folder / f"stage{index + 1}.zip")
+        if index + 1 < len(stages):  # a record of the stage (the next one starts from the model in memory)
+            save_model(model, folder / f"stage{index + 1}.zip", slim=True)
         save_checkpoints(model, folder, state)
         env.close()
     assert model is not None
@@ -405,8 +413,8 @@ def _set_compile(model: BaseAlgorithm, compile: bool | str) -> None:
 def _warm_resume(run: RunSpec, env: Any, path: Path, state: dict[str, Any], verbose: int) -> tuple[BaseAlgorithm, int]:
     """The run's model built from the study settings on ``env`` and loaded from its slim checkpoint at ``path`` (no
     local checkpoint: a new machine), the warm resume recorded in ``state``; returns the model and the env steps
-    its empty replay buffer is to be refilled with before updates go on (``learning_starts``; 0 when training had
-    finished)."""
+    its empty replay buffer is to be refilled with before updates go on (``learning_starts``; 0 when its stage had
+    finished: the final model, or the model the next stage starts from)."""
     training = run.training
     device = run.study.resources["device"]
     model = build_model(run.method, training, run.study.input_scale, env, run.seed, device=device,
@@ -421,6 +429,9 @@ def _warm_resume(run: RunSpec, env: Any, path: Path, state: dict[str, Any], verb
             reason += f"; random actions until step {model.learning_starts}, the stage's warm-up, as planned"  # type: ignore[attr-defined]
         if run.task.demonstrations:  # they count in the budget once
             reason += "; the stage's scripted demonstrations, lost with the replay buffer, are not repeated"
+    elif state["stage"] + 1 < len(run.task.stages_for(run.method)):
+        reason = (f"no local checkpoint (new machine): stage {state['stage'] + 1} had finished; the next stage starts "
+                  f"from {SLIM_FILE}'s model (target networks rebuilt, optimiser moments from bfloat16)")  # fmt: skip
     else:
         reason = f"no local checkpoint (new machine): training had finished; the final model is {SLIM_FILE}'s"
     record = {"step": steps, "n_updates": int(model._n_updates), "refill_steps": refill, "reason": reason}
@@ -474,7 +485,7 @@ def _finish(
     protocol = dict(
         n_episodes=evaluation["episodes"], seed=evaluation["seed"], deterministic=evaluation["deterministic"]
     )
-    atomic_save_model(model, folder / "model.zip")
+    save_model(model, folder / "model.zip", slim=True)
     final = clean(evaluate_bimanual(model, eval_env, **protocol))
     rows = [{"kind": "final", "n_objects": task.n_objects, **final}]
     transfer: dict[str, Any] = {}

@@ -1,8 +1,9 @@
 """Writing files so that a kill at any moment leaves either the old or the new file, never a torn one.
 
 Each writer writes a temporary file in the same folder, flushes it to disk and renames it over the target
-(``os.replace`` is atomic on POSIX and Windows). :func:`save_checkpoint` writes a model's checkpoint set (model zip,
-replay buffer, VecNormalize statistics) this way, model last: a checkpoint whose zip exists is complete.
+(``os.replace`` is atomic on POSIX and Windows).
+:func:`save_checkpoint` a model's checkpoint set (model zip, replay buffer, VecNormalize statistics), model last: a
+checkpoint whose zip exists is complete.
 """
 
 from __future__ import annotations
@@ -58,13 +59,6 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, lambda temporary: temporary.write_text(text))
 
 
-def save_model(model: BaseAlgorithm, path: str | os.PathLike) -> Path:
-    """``model.save`` to ``path`` (``.zip`` added when missing), atomically."""
-    path = Path(path)
-    path = path if path.suffix == ".zip" else path.with_name(path.name + ".zip")
-    return atomic_write(path, model.save)
-
-
 def _complete_rows(path: Path, header_lines: int) -> int:
     with open(path, "rb") as file:
         return max(file.read().count(b"\n") - header_lines, 0)
@@ -118,7 +112,7 @@ def save_checkpoint(
     if log_folder is not None:
         record = json.dumps(log_rows(log_folder), indent=2)
         atomic_write_text(folder / f"{name_prefix}_logs_{steps}_steps.json", record)
-    return save_model(model, folder / f"{name_prefix}_{steps}_steps.zip")
+    return atomic_write(folder / f"{name_prefix}_{steps}_steps.zip", model.save)
 
 
 def truncate_progress(path: str | os.PathLike, steps: int, key: str = "time/total_timesteps") -> int:

@@ -1,8 +1,8 @@
 """Loading saved models without running code from the file.
 
 An SB3 zip stores some values (spaces, schedules, the policy class, buffers) as cloudpickles: loading such a file with
-``Model.load`` runs whatever the pickle says. :func:`load_zip` instead hands SB3 a replacement for every pickled entry
-(``custom_objects``), so that no pickle in the file is ever read:
+``Model.load`` runs whatever the pickle says. :meth:`sb3_dair.tools.model_zip.ModelFile.load` instead hands SB3 a
+replacement for every pickled entry (:func:`safe_custom_objects`), so that no pickle in the file is ever read:
 
 - the observation / action spaces are rebuilt from the zip's readable description (to check that the model fits the
   env) and replaced by the env's own;
@@ -19,17 +19,13 @@ An SB3 zip stores some values (spaces, schedules, the policy class, buffers) as 
 The weights are read by SB3 with ``torch.load(weights_only=True)``. ``trust_model=True`` (``--trust-model``) is the
 explicit opt-in to SB3's own loading, pickles included, for files one trusts. The run's other files (VecNormalize
 statistics, replay buffers) are read by :mod:`sb3_dair.tools.run_files`; the task a model records by
-:mod:`sb3_dair.tools.task_record`.
+:mod:`sb3_dair.tools.task_record`; the zip itself, full or slim, once, by :mod:`sb3_dair.tools.model_zip`.
 """
 
 from __future__ import annotations
 
-import json
-import os
 import re
-import zipfile
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -56,32 +52,6 @@ _SCHEDULES = ("lr_schedule", "learning_rate", "clip_range", "clip_range_vf", "ex
 
 class UntrustedModelError(ValueError):
     """A model file that cannot be loaded without running its pickles."""
-
-
-def resolve_model_path(path: str | os.PathLike) -> Path:
-    """The existing zip of ``path`` (``.zip`` may be omitted, as in ``model.save``); ``FileNotFoundError`` otherwise."""
-    path = Path(path)
-    for candidate in (path, path.with_name(path.name + ".zip")):
-        if candidate.is_file():
-            return candidate
-    raise FileNotFoundError(f"model file not found: {path} (give the .zip written by model.save)")
-
-
-def read_raw_data(path: str | os.PathLike) -> dict[str, Any]:
-    """The JSON ``data`` of a model zip as stored (pickled entries left as text, nothing unpickled).
-
-    :raises ValueError: the file is not an SB3 model zip (corrupt, truncated, or another kind of file)
-    """
-    try:
-        with zipfile.ZipFile(path) as archive:
-            raw = json.loads(archive.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, UnicodeDecodeError, OSError) as error:
-        raise ValueError(
-            f"{path} is not a valid Stable-Baselines3 model zip (corrupt or not a model): {error}"
-        ) from error
-    if not isinstance(raw, dict):
-        raise ValueError(f"{path} is not a valid Stable-Baselines3 model zip: its data is not a mapping")
-    return raw
 
 
 def _pickled(value: Any) -> bool:
@@ -249,24 +219,3 @@ def _policy_kwargs(entry: Mapping[str, Any]) -> dict[str, Any]:
         else:
             kwargs[key] = value
     return kwargs
-
-
-def load_zip(
-    algo_class: type[BaseAlgorithm],
-    path: str | os.PathLike,
-    env: gym.Env | VecEnv,
-    trust_model: bool = False,
-    device: str = "auto",
-    **kwargs: Any,
-) -> BaseAlgorithm:
-    """``algo_class.load(path, env)`` without reading any pickle of the file (unless ``trust_model``).
-
-    The caller checks that the model fits ``env`` (:func:`saved_spaces`): the env's spaces replace the saved ones.
-
-    :param kwargs: other arguments of SB3's ``load`` (hyper-parameters overriding the saved ones, ``custom_objects``)
-    """
-    path = resolve_model_path(path)
-    custom_objects = dict(kwargs.pop("custom_objects", None) or {})
-    if not trust_model:
-        custom_objects = {**safe_custom_objects(read_raw_data(path), algo_class, env), **custom_objects}
-    return algo_class.load(path, env=env, device=device, custom_objects=custom_objects, **kwargs)

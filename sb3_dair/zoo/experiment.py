@@ -16,9 +16,10 @@ from sb3_dair.callbacks import AtomicCheckpointCallback
 from sb3_dair.dair.sac import SAC
 from sb3_dair.dair.transfer import transfer
 from sb3_dair.tools.args import parse_config_strings
-from sb3_dair.tools.files import atomic_write, save_model
-from sb3_dair.tools.model_files import load_zip, read_raw_data, saved_spaces
+from sb3_dair.tools.files import atomic_write
+from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.run_files import load_replay_buffer
+from sb3_dair.tools.slim_model import save_model
 from sb3_dair.tools.task_record import check_task, remember_task
 from sb3_dair.zoo.config import EVALUATED_KEYS, zoo_algo_class
 
@@ -42,8 +43,9 @@ class ZooExperimentManager(ExperimentManager):
       ("is_success",))`` unless the config sets ``monitor_kwargs``), as rl_zoo3 does for its robotics envs.
     - never ``eval``s the config's strings (``policy_kwargs``, ``replay_buffer_class``, ``normalize``, ...): they are
       parsed with :func:`sb3_dair.tools.args.parse_value` before rl_zoo3 would;
-    - loads ``--trained-agent`` without running its pickles (:func:`sb3_dair.tools.model_files.load_zip`; the replay
-      buffer through a restricted unpickler) unless ``trust_model``, and refuses one that records another task;
+    - loads ``--trained-agent`` without running its pickles (:meth:`sb3_dair.tools.model_zip.ModelFile.load`; the
+      replay buffer through a restricted unpickler) unless ``trust_model``, and refuses one that records another task
+      or is slim (policy-only: no optimiser states to continue with);
     - writes checkpoints (with replay buffer and VecNormalize statistics) and the final model atomically, and records
       the task in every model it saves.
 
@@ -134,21 +136,21 @@ class ZooExperimentManager(ExperimentManager):
         # A private override: rl_zoo3 2.9.2's setup_experiment loads --trained-agent through this method and has no
         # public hook for it (a model loaded after setup_experiment would come after one built from scratch, which
         # draws from the seeded random generators).
-        raw = read_raw_data(self.trained_agent)
-        observation_space, _ = saved_spaces(raw, self.trained_agent)
-        check_task(raw, env, self.trained_agent)
+        file = ModelFile.open(self.trained_agent)  # read once, for the checks and the loading
+        file.require_full("continue training (-i / --trained-agent)")
+        check_task(file.raw, env, file.path)
         kwargs = {key: value for key, value in hyperparams.items() if key not in ("policy", "policy_kwargs")}
         common = dict(device=self.device, trust_model=self.trust_model, seed=self.seed, verbose=self.verbose)
         common["tensorboard_log"] = self.tensorboard_log
         buffer_path = os.path.join(os.path.dirname(self.trained_agent), "replay_buffer.pkl")
         algo_class = zoo_algo_class(self.algo)
-        if issubclass(algo_class, SAC) and observation_space != env.observation_space:
+        if issubclass(algo_class, SAC) and file.observation_space != env.observation_space:
             print(f"Carrying the weights of {self.trained_agent} to {self.env_kwargs or 'the default env'}")
             if os.path.exists(buffer_path):
                 print("Not loading the replay buffer: its transitions have another number of objects")
-            return transfer(self.trained_agent, env, **common, **kwargs)
+            return transfer(file, env, **common, **kwargs)
         print("Loading pretrained agent")
-        model = load_zip(algo_class, self.trained_agent, env, **common, **kwargs)
+        model = file.load(algo_class, env, **common, **kwargs)
         if os.path.exists(buffer_path):
             print("Loading replay buffer")
             if self.trust_model:
