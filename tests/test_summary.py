@@ -108,3 +108,33 @@ def test_report_of_several_studies_refuses_one_output_folder_for_all(tmp_path, c
     assert main(["report", *paths, "--out", str(tmp_path)]) == 2
     assert "--out names one study's output folder" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_long_pilot_table_and_decision_are_the_committed_runs():
+    """docs/results.md's pilot table: each schedule's curve, the decision rule's mean, the final and transfer figures
+    are its run's files, and the schedule the rule picks is the one the long grid continues."""
+    text = (ROOT / "docs" / "results.md").read_text()
+    lines = text.split("<!-- long pilot table")[1].splitlines()
+    rows = [[cell.strip() for cell in line.strip("|").split("|")] for line in lines if line.startswith("| 0.")]
+    pilot = load_study(ROOT / "studies" / "long_pilot.yaml")
+    means = {}
+    for schedule, samples, curve, mean, final, domination, transfer in rows:
+        rate = schedule.split()[0]
+        (run,) = [run for run in pilot.runs() if run.task.name == f"rearrange_2disc_ups{rate}"]
+        result = json.loads((run.directory(ROOT / pilot.output_dir) / "result.json").read_text())
+        successes = [point["success_rate"] for point in result["curve"]]
+        assert curve == " / ".join(f"{value:.2f}" for value in successes)
+        means[run.task.name] = sum(successes[-3:]) / 3
+        assert mean == f"{means[run.task.name]:.2f}"
+        assert f"{run.task.budget / 1e6:g}M" == samples or f"{run.task.budget // 1000}k" == samples
+        assert final == f"{result['final']['success_rate']:.2f}"
+        assert domination == f"{result['final']['domination_rate']:.2f}"
+        assert transfer == f"{result['transfer']['1']['success_rate']:.2f}"
+    assert len(rows) == 2
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    finals = {row[0].split()[0]: row[4] for row in rows}
+    assert f"at 0.125 updates per env sample (1.2M samples) it reached {finals['0.125']} success" in readme
+    assert f"at 0.5 (300k samples) {finals['0.5']}." in readme
+    winner = max(means, key=means.get)
+    (continued,) = load_study(ROOT / "studies" / "long_rearrange.yaml").continues.values()
+    assert continued == str(Path(pilot.output_dir) / "runs" / winner / "dair" / "seed0")
