@@ -99,6 +99,16 @@ def test_main_job_figures_quoted_in_the_readme():
     assert f"seeds 0, 1 and 2 reached {success[0]}, {success[1]} and {success[2]} success" in readme
     assert f"in {metrics[0]['minutes']:.1f} and {metrics[1]['minutes']:.1f} minutes" in readme
     assert f"and {metrics[2]['minutes']:.1f} minutes" in readme
+    timing = json.loads((ROOT / "benchmarks/results/main_job_speed.json").read_text())  # the compiled job, old vs new
+    (old,), (new,) = timing["old"]["runs"], timing["new"]["runs"]
+    assert timing["old"]["commit"].startswith("6f01a26") and timing["job"] == "examples/train_dair.py --seed 0"
+    assert (
+        f"seed 0 took {new['wall_seconds'] / 60:.1f} minutes ({new['train_steps_per_second']:.0f} env steps/s of "
+        f"training) and reached {new['success_rate']:.2f} success, against {old['wall_seconds'] / 60:.1f} minutes "
+        f"({old['train_steps_per_second']:.0f} steps/s) and {old['success_rate']:.2f} at commit 6f01a26"
+    ) in readme
+    assert f"steps ran compiled: {timing['ratio']:.2f}x shorter" in readme
+    assert timing["system"]["cpu"] == "AMD EPYC" and timing["system"]["cpu_capability"] == "AVX2"
 
 
 def test_report_of_several_studies_refuses_one_output_folder_for_all(tmp_path, capsys):
