@@ -56,7 +56,6 @@ from sb3_dair.tools.files import (
     remove_temporaries,
     resumable_logger,
     save_checkpoint,
-    save_model,
     truncate_monitor,
     truncate_progress,
     truncate_rows,
@@ -64,6 +63,7 @@ from sb3_dair.tools.files import (
 from sb3_dair.tools.model_zip import ModelFile
 from sb3_dair.tools.options import add_threads_arg, set_threads
 from sb3_dair.tools.run_files import load_replay_buffer
+from sb3_dair.tools.slim_model import save_model
 from sb3_dair.tools.task_record import remember_task
 from sb3_dair.zoo.config import check_entry
 from sb3_dair.zoo.experiment import ZooExperimentManager
