@@ -119,9 +119,8 @@ def run_study(
     study = with_continues_resolved(study, output_dir)
     pending = pending_runs(study, output, seeds, methods, tasks)
     check_study(study)  # a setting no model accepts fails here, before any run starts
-    runs = selected_runs(study, seeds, methods, tasks)
-    grid_order = [run.key for run in study.runs()]
-    runs.sort(key=lambda run: grid_order.index(run.key))  # results in grid order
+    chosen_keys = {run.key for run in selected_runs(study, seeds, methods, tasks)}
+    runs = [run for run in study.runs() if run.key in chosen_keys]  # results in grid order
     chosen = "".join(
         f" of {name} {', '.join(map(str, sorted(set(values))))}"
         for name, values in (("seed(s)", seeds), ("method(s)", methods), ("task(s)", tasks))
