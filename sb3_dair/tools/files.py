@@ -12,7 +12,8 @@ import contextlib
 import csv
 import json
 import os
-import tempfile
+import secrets
+import stat
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -24,19 +25,33 @@ from stable_baselines3.common.logger import CSVOutputFormat, KVWriter, Logger, m
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A temporary path beside ``path`` to write to; renamed over ``path`` when the block ends without error (and
-    removed otherwise). The temporary name keeps the suffix (SB3 appends ``.zip`` to names without it)."""
+    removed otherwise). The temporary name keeps the suffix (SB3 appends ``.zip`` to names without it).
+
+    The file gets the permissions a plain ``open(path, "w")`` would give it: those of the file it replaces, or
+    0666 less the umask for a new one (``tempfile.mkstemp`` alone would make every result owner-only)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent)
-    os.close(handle)
-    temporary_path = Path(temporary)
+    temporary_path = _create_temporary(path)
     try:
         yield temporary_path
         with open(temporary_path, "rb") as file:
             os.fsync(file.fileno())
+        if path.exists():
+            os.chmod(temporary_path, stat.S_IMODE(path.stat().st_mode))
         os.replace(temporary_path, path)
     finally:
         temporary_path.unlink(missing_ok=True)
+
+
+def _create_temporary(path: Path) -> Path:
+    """Create an empty, new temporary file beside ``path``; ``os.open``'s mode is masked by the umask."""
+    while True:
+        temporary = path.with_name(f".{path.stem}.{secrets.token_hex(6)}.tmp{path.suffix}")
+        try:
+            os.close(os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except FileExistsError:
+            continue
+        return temporary
 
 
 def remove_temporaries(folder: str | os.PathLike) -> list[Path]:
