@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from sb3_dair.study.report import collect, markdown_tables, summary_csv
-from sb3_dair.study.schema import load_study
+from sb3_dair.study.validation import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = [

@@ -13,7 +13,7 @@ import pytest
 from sb3_dair.common.provenance import system_info
 from sb3_dair.evaluation import evaluate_bimanual, load_model
 from sb3_dair.study.run import clean
-from sb3_dair.study.schema import load_study
+from sb3_dair.study.validation import load_study
 from sb3_dair.tools.model_zip import ModelFile
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 
 from sb3_dair.study.report import collect
-from sb3_dair.study.schema import StudyError, load_study
+from sb3_dair.study.schema import StudyError
 from sb3_dair.study.summary import SUMMARY_FILE, pooled_runs, summary_markdown
+from sb3_dair.study.validation import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_STUDIES = ("cpu_repro", "cpu_repro_extra_seeds")  # the README's: its command names them in this order

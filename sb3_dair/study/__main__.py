@@ -22,7 +22,8 @@ import sys
 from collections.abc import Sequence
 
 from sb3_dair.study.methods import check_study
-from sb3_dair.study.schema import StudyError, load_study
+from sb3_dair.study.schema import StudyError
+from sb3_dair.study.validation import load_study
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -66,7 +66,12 @@ def build_model(
         train_freq=training["train_freq"],
         gradient_steps=training["gradient_steps"],
         replay_buffer_class=HerReplayBuffer,
-        replay_buffer_kwargs=dict(n_sampled_goal=training["her_n_sampled_goal"], goal_selection_strategy="future"),
+        replay_buffer_kwargs=dict(
+            n_sampled_goal=training["her_n_sampled_goal"],
+            goal_selection_strategy="future",
+            # a collision penalty makes compute_reward read the step's info (grippers_in_contact) when HER relabels
+            copy_info_dict=any(penalty > 0 for penalty in env.get_attr("collision_penalty")),
+        ),
         seed=seed,
         device=device,
         verbose=0,
