@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
 import warnings
 from pathlib import Path
 
@@ -15,6 +16,8 @@ from sb3_dair.study.report import collect, markdown_tables, summary_csv
 from sb3_dair.study.validation import load_study
 
 ROOT = Path(__file__).resolve().parents[1]
+#: what the tracked files under ``results/`` may add up to (the front-door issue: a clone a newcomer can afford)
+RESULTS_LIMIT_BYTES = 60_000_000
 STUDIES = [
     "confirm_dair_coef",
     "cpu_repro",
@@ -114,3 +117,31 @@ def test_only_the_documented_models_lack_their_task_record():
     without = {str(path.relative_to(ROOT / "results")) for path in models if TASK_KEY not in ModelFile.open(path).raw}
     assert without == MODELS_WITHOUT_TASK
     assert "Eight committed models were saved before" in (ROOT / "docs" / "results.md").read_text()
+
+
+def tracked_results() -> list[Path]:
+    """The files under ``results/`` that git tracks: what a clone gets (local checkpoints and temp files are not)."""
+    try:
+        listing = subprocess.run(
+            ["git", "ls-files", "-z", "results"], cwd=ROOT, capture_output=True, check=True, text=True
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout: which result files are committed is unknown")
+    return [ROOT / name for name in listing.split("\0") if name]
+
+
+def test_every_committed_model_is_a_slim_policy_only_file():
+    from sb3_dair.tools.model_zip import ModelFile
+
+    files = tracked_results()
+    models = [path for path in files if path.name == "model.zip"]
+    assert models
+    full = [str(path.relative_to(ROOT)) for path in models if not ModelFile.open(path).slim]
+    assert not full, f"convert with python -m sb3_dair slim: {full}"
+    assert not [path for path in files if path.name.startswith("stage")], "stage models are local only"
+
+
+def test_the_committed_results_stay_within_their_size_limit():
+    files = tracked_results()
+    total = sum(path.stat().st_size for path in files if path.is_file())
+    assert 0 < total <= RESULTS_LIMIT_BYTES, f"tracked results/ is {total / 1e6:.1f} MB"

@@ -19,10 +19,12 @@ from sb3_dair.tools.model_zip import ModelFile
 ROOT = Path(__file__).resolve().parents[1]
 #: on another CPU a borderline contact step (of thousands) can flip: conflict and domination move by < 0.001
 TOLERANCE = dict(abs=1e-3, rel=1e-3)
-#: (study, run key): a Fetch run recorded on an AVX2 AMD EPYC (this machine's kind) with a transfer evaluation, and a
-#: point-mass run recorded on an AVX-512 one; 50 episodes each (the recorded protocol), about a minute in all
+#: (study, run key): a Fetch run and a two-disc point-mass run recorded on an AVX2 AMD EPYC (this machine's kind), both
+#: with a transfer evaluation, and a point-mass run recorded on an AVX-512 one; 50 episodes each (the recorded
+#: protocol), about a minute in all
 CONVERTED_RUNS = [
     ("fetch_stretch", "fetch_rearrange_1block/dair/seed0"),
+    ("cpu_repro_extra_seeds", "rearrange_2disc/dair/seed3"),
     ("search_door_demonstrations", "push_door/dair/seed0"),
 ]
 
