@@ -151,14 +151,17 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
     assert continued == str(Path(pilot.output_dir) / "runs" / winner / "dair" / "seed0")
 
 
-def test_the_long_grid_s_finished_run_quoted_in_the_readme():
+def test_the_long_grid_s_finished_runs_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
-    (run,) = [run for run in grid.runs() if run.method.name == "dair" and run.seed == 0]
-    result = json.loads((run.directory(ROOT / grid.output_dir) / "result.json").read_text())
-    final = result["final"]
-    assert result["num_timesteps"] == run.task.budget and final["episodes"] == 200
+    quoted = []
+    for name, label in (("dair", "DAIR"), ("attention", "Attention")):
+        (run,) = [run for run in grid.runs() if run.method.name == name and run.seed == 0]
+        result = json.loads((run.directory(ROOT / grid.output_dir) / "result.json").read_text())
+        final = result["final"]
+        assert result["num_timesteps"] == run.task.budget and final["episodes"] == 200
+        quoted.append(
+            f"{label} {final['success_rate']:.3f} success (domination {final['domination_rate']:.2f}, "
+            f"conflict {final['conflict_rate']:.2f})"
+        )
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert (
-        f"its first finished run, DAIR seed 0, reached {final['success_rate']:.3f} success on 200 episodes "
-        f"(domination {final['domination_rate']:.2f}, conflict {final['conflict_rate']:.2f})"
-    ) in readme
+    assert f"its seed-0 pair has finished, on 200 episodes: {quoted[0]}, {quoted[1]}" in readme
