@@ -153,15 +153,24 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
 
 def test_the_long_grid_s_finished_runs_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
-    quoted = []
+    runs = grid.runs()
+    quoted, finished = [], 0
     for name, label in (("dair", "DAIR"), ("attention", "Attention")):
-        (run,) = [run for run in grid.runs() if run.method.name == name and run.seed == 0]
-        result = json.loads((run.directory(ROOT / grid.output_dir) / "result.json").read_text())
-        final = result["final"]
-        assert result["num_timesteps"] == run.task.budget and final["episodes"] == 200
-        quoted.append(
-            f"{label} {final['success_rate']:.3f} success (domination {final['domination_rate']:.2f}, "
-            f"conflict {final['conflict_rate']:.2f})"
-        )
+        seeds = []
+        for run in sorted((run for run in runs if run.method.name == name), key=lambda run: run.seed):
+            path = run.directory(ROOT / grid.output_dir) / "result.json"
+            if not path.exists():
+                continue
+            result = json.loads(path.read_text())
+            final = result["final"]
+            assert result["status"] == "finished" and result["num_timesteps"] == run.task.budget
+            assert final["episodes"] == 200
+            seeds.append(
+                f"seed {run.seed} {final['success_rate']:.3f} (domination {final['domination_rate']:.2f}, "
+                f"conflict {final['conflict_rate']:.2f})"
+            )
+        finished += len(seeds)
+        if seeds:
+            quoted.append(f"{label} " + ", ".join(seeds))
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert f"its seed-0 pair has finished, on 200 episodes: {quoted[0]}, {quoted[1]}" in readme
+    assert f"is running: {finished} of {len(runs)} finished; success on 200 episodes: {'; '.join(quoted)}." in readme
