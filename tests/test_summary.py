@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from sb3_dair.study.planned_tests import run_planned_tests
 from sb3_dair.study.report import collect
 from sb3_dair.study.schema import StudyError
 from sb3_dair.study.summary import SUMMARY_FILE, pooled_runs, summary_markdown
@@ -151,7 +152,7 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
     assert continued == str(Path(pilot.output_dir) / "runs" / winner / "dair" / "seed0")
 
 
-def test_the_long_grid_s_finished_runs_quoted_in_the_readme():
+def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
     runs = grid.runs()
     quoted, finished = [], 0
@@ -173,4 +174,12 @@ def test_the_long_grid_s_finished_runs_quoted_in_the_readme():
         if seeds:
             quoted.append(f"{label} " + ", ".join(seeds))
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert f"is running: {finished} of {len(runs)} finished; success on 200 episodes: {'; '.join(quoted)}." in readme
+    assert finished == len(runs)
+    assert f"finished all {len(runs)} runs; success on 200 episodes: {'; '.join(quoted)}." in readme
+    outcomes = {result.test.name: result for result in run_planned_tests(grid, collect(grid, ROOT / grid.output_dir))}
+    assert all(result.status == "decided" and not result.shown for result in outcomes.values())
+    success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
+    assert (
+        "neither test planned before the runs is shown "
+        f"(DAIR's success higher: p = {success:.3f}; its domination lower: p = {domination:.3f})" in readme
+    )
