@@ -49,7 +49,7 @@ class BimanualEnv(gym.Env):
     :param scene: an uncompiled scene
     :param task: a task built for that scene (its regions are added here)
     :param reward_type: ``"sparse"``, ``"informative"`` or ``"dense"`` (see :func:`bimanual_gym.rewards.goal_reward`)
-    :param collision_penalty: subtracted from the reward on steps where the grippers touch (paper Table 3); when
+    :param collision_penalty: subtracted from the reward on steps where the grippers touch (paper Table 2); when
         positive, ``compute_reward`` needs the step info, i.e. ``HerReplayBuffer(copy_info_dict=True)``
     :param distance_threshold: success distance between a region and its goal, m (Fetch's 5 cm by default)
     :param max_episode_steps: episode length that ``gym.make`` bounds episodes by when it is not given its own

@@ -1,4 +1,4 @@
-"""Curriculum training over the number of objects (paper section 5.3, appendix Table 4), declared in a config file.
+"""Curriculum training over the number of objects (paper section 5.3, appendix Table 6), declared in a config file.
 
 A curriculum file (``zoo_configs/curriculum.yml``) maps env IDs to stages; the algorithm's hyper-parameters come from
 its zoo config (``--conf-file``). Stage ``k`` trains a model on the task with ``n_objects`` objects for

@@ -1,4 +1,4 @@
-# Issue 34's collision-penalty comparison (the paper's Table 3), fixed before its runs: long_rearrange.yaml's grid
+# Issue 34's collision-penalty comparison (the paper's Table 2), fixed before its runs: long_rearrange.yaml's grid
 # (DAIR against Attention, seeds 0, 1 and 2, 500k updates at 0.125 updates per sample, the same curriculum, protocol
 # and settings: `extends` below) with the paper's collision penalty in the training reward: 1.0 is subtracted on every
 # step where the two grippers (here the two points) touch. HER keeps each step's info to relabel with it.

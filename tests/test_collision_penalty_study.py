@@ -1,4 +1,4 @@
-"""A study task's ``collision_penalty`` (the paper's Table 3 ablation): its envs subtract it on every step where the
+"""A study task's ``collision_penalty`` (the paper's Table 2 ablation): its envs subtract it on every step where the
 grippers touch, HER keeps each step's info so that relabelled rewards carry the same penalty, through curriculum
 stages and a resume from the local checkpoint; runs recorded without the key keep their settings."""
 

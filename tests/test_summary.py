@@ -4,6 +4,7 @@ the committed runs'."""
 
 from __future__ import annotations
 
+import csv
 import json
 import re
 from pathlib import Path
@@ -182,4 +183,49 @@ def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     assert (
         "neither test planned before the runs is shown "
         f"(DAIR's success higher: p = {success:.3f}; its domination lower: p = {domination:.3f})" in readme
+    )
+
+
+def table_after(lines: list[str], header: str) -> str:
+    start = lines.index(header)
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    return "\n".join(lines[start:end])
+
+
+def mean_curve_crossing(grid, method: str, level: float) -> int:
+    """The first env step at which the seeds' mean learning-curve success reaches ``level`` (grid points only)."""
+    successes: dict[int, list[float]] = {}
+    for run in grid.runs():
+        if run.method.name != method:
+            continue
+        with open(run.directory(ROOT / grid.output_dir) / "curve.csv", newline="") as file:
+            for row in csv.DictReader(file):
+                if int(row["num_timesteps"]) % grid.evaluation["curve_every"] == 0:
+                    successes.setdefault(int(row["num_timesteps"]), []).append(float(row["success_rate"]))
+    return next(step for step, values in sorted(successes.items()) if sum(values) / len(values) >= level)
+
+
+def test_long_grid_reading_in_the_results_doc_is_the_committed_runs():
+    grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
+    tables = (ROOT / grid.output_dir / "tables.md").read_text().splitlines()
+    doc = (ROOT / "docs" / "results.md").read_text()
+    for header in ("| method | runs | success |", "| method | M = 1 |"):
+        (line,) = (line for line in tables if line.startswith(header))
+        assert table_after(tables, line) in doc
+    text = " ".join(doc.split())
+    outcomes = {result.test.name: result for result in run_planned_tests(grid, collect(grid, ROOT / grid.output_dir))}
+    success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
+    assert (
+        f"DAIR's success above Attention's, p = {success:.3f}; "
+        f"DAIR's domination below Attention's, p = {domination:.3f}" in text
+    )
+    crossings = {
+        (method, level): mean_curve_crossing(grid, method, level) / 1e6
+        for method in ("dair", "attention")
+        for level in (0.5, 0.8)
+    }
+    assert (
+        f"passes 0.5 at {crossings['dair', 0.5]:g}M samples for DAIR and {crossings['attention', 0.5]:g}M for "
+        f"Attention, and 0.8 at {crossings['dair', 0.8]:g}M for DAIR and {crossings['attention', 0.8]:g}M for Attention"
+        in text
     )

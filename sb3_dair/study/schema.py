@@ -118,7 +118,7 @@ class Task:
     target count for the whole ``budget`` (the stages' steps add up to it). ``reward_type`` replaces the
     configuration's training reward (``None``: keep it); success, and so every criterion, does not depend on it.
     ``collision_penalty`` is subtracted from the training reward on every step where the two grippers touch (the
-    paper's Table 3 ablation: 1.0; ``0.0``, the default: none); HER then keeps each step's info to recompute it.
+    paper's Table 2 ablation: 1.0; ``0.0``, the default: none); HER then keeps each step's info to recompute it.
     ``demonstrations`` episodes of the task's scripted two-robot controller start each stage's replay buffer
     (:func:`~sb3_dair.common.demonstrations.add_scripted_demonstrations`); their env steps count in the stage's
     budget. The paper uses none (``0``, the default). ``training`` sets the task's update schedule
