@@ -156,9 +156,9 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
 def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
     runs = grid.runs()
-    quoted, finished = [], 0
+    quoted, finished, three_discs = [], 0, {}
     for name, label in (("dair", "DAIR"), ("attention", "Attention")):
-        seeds = []
+        seeds, transfers = [], []
         for run in sorted((run for run in runs if run.method.name == name), key=lambda run: run.seed):
             path = run.directory(ROOT / grid.output_dir) / "result.json"
             if not path.exists():
@@ -167,11 +167,13 @@ def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
             final = result["final"]
             assert result["status"] == "finished" and result["num_timesteps"] == run.task.budget
             assert final["episodes"] == 200
+            transfers.append(result["transfer"]["3"]["success_rate"])
             seeds.append(
                 f"seed {run.seed} {final['success_rate']:.3f} (domination {final['domination_rate']:.2f}, "
                 f"conflict {final['conflict_rate']:.2f})"
             )
         finished += len(seeds)
+        three_discs[name] = sum(transfers) / len(transfers)
         if seeds:
             quoted.append(f"{label} " + ", ".join(seeds))
     readme = " ".join((ROOT / "README.md").read_text().split())
@@ -181,9 +183,11 @@ def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     assert all(result.status == "decided" and not result.shown for result in outcomes.values())
     success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
     assert (
-        "neither test planned before the runs is shown "
+        "Neither test planned before the runs is shown "
         f"(DAIR's success higher: p = {success:.3f}; its domination lower: p = {domination:.3f})" in readme
     )
+    assert three_discs["attention"] > three_discs["dair"]
+    assert f"Attention is ahead ({three_discs['attention']:.2f} against {three_discs['dair']:.2f})" in readme
 
 
 def table_after(lines: list[str], header: str) -> str:
