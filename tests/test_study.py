@@ -514,6 +514,22 @@ def test_a_run_is_never_resumed_or_skipped_under_changed_settings(tmp_path):
         execute_run(tiny(methods=mlp, seeds=[0], tasks=tasks).runs()[0], tmp_path, verbose=0)
 
 
+def test_a_resumed_grid_submits_the_runs_it_had_started_first(tmp_path):
+    study = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}, "sac_mlp": {"algo": "sac", "net_arch": [16]}})
+    started = next(run for run in study.runs() if (run.seed, run.method.name) == (1, "sac_mlp"))
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(
+            started, tmp_path, callbacks=[Interrupt(started.directory(tmp_path) / "checkpoint", 100)], verbose=0
+        )
+    order = [(run.seed, run.method.name) for run in pending_runs(study, tmp_path)]
+    assert order == [(1, "sac_mlp"), (0, "dair"), (0, "sac_mlp"), (1, "dair")]
+    # a checkpoint of other settings is not resumed (the run would refuse it): that run keeps its grid place
+    changed = tiny(methods={"dair": {"algo": "dair", "embed_dim": 8}, "sac_mlp": {"algo": "sac", "net_arch": [32]}})
+    assert [(run.seed, run.method.name) for run in pending_runs(changed, tmp_path)] == [
+        (0, "dair"), (0, "sac_mlp"), (1, "dair"), (1, "sac_mlp"),
+    ]  # fmt: skip
+
+
 def test_table_cells_give_a_spread_only_where_there_is_one():
     from sb3_dair.study.report import cell
 

@@ -17,7 +17,7 @@ from typing import Any
 
 from sb3_dair.study.continuation import with_continues_resolved
 from sb3_dair.study.methods import check_study
-from sb3_dair.study.run import RESULT_FILE, execute_run_safely, is_finished
+from sb3_dair.study.run import RESULT_FILE, checkpoint_progress, execute_run_safely, is_finished
 from sb3_dair.study.schema import RunSpec, Study, StudyError
 
 # Every run prints its own progress lines; Ray's log deduplication (read when ray is imported) would fold them into
@@ -52,13 +52,17 @@ def pending_runs(
     tasks: Sequence[str] | None = None,
 ) -> list[RunSpec]:
     """The unfinished runs of ``study`` (of ``seeds``, ``methods`` and ``tasks`` only, where given) in the order they
-    are submitted: seed by seed and, within a seed, task by task (every method of a task before the next task), so
-    that a grid stopped halfway has comparable methods on every task. Ray starts tasks in about the order they are
-    submitted.
+    are submitted: first the runs that have a checkpoint to resume, then the others, each seed by seed and, within a
+    seed, task by task (every method of a task before the next task), so that a grid stopped halfway has comparable
+    methods on every task, and a resumed grid goes on with the runs it had started instead of starting new ones
+    while those wait for a free CPU. Ray starts tasks in about the order they are submitted.
 
     :raises StudyError: if ``seeds``, ``methods`` or ``tasks`` names one the study does not have
     """
-    return [run for run in selected_runs(study, seeds, methods, tasks) if not is_finished(run, Path(output_dir))]
+    output = Path(output_dir)
+    pending = [run for run in selected_runs(study, seeds, methods, tasks) if not is_finished(run, output)]
+    started = [run for run in pending if (checkpoint_progress(run, output) or {}).get("status") == "unfinished"]
+    return started + [run for run in pending if run not in started]
 
 
 def selected_runs(
