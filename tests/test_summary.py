@@ -155,39 +155,39 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
 
 def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
-    runs = grid.runs()
-    quoted, finished, three_discs = [], 0, {}
+    rows, three_discs = {}, {}
     for name, label in (("dair", "DAIR"), ("attention", "Attention")):
-        seeds, transfers = [], []
-        for run in sorted((run for run in runs if run.method.name == name), key=lambda run: run.seed):
-            path = run.directory(ROOT / grid.output_dir) / "result.json"
-            if not path.exists():
-                continue
-            result = json.loads(path.read_text())
+        cells, finals, transfers = [], [], []
+        for run in sorted((run for run in grid.runs() if run.method.name == name), key=lambda run: run.seed):
+            result = json.loads((run.directory(ROOT / grid.output_dir) / "result.json").read_text())
             final = result["final"]
             assert result["status"] == "finished" and result["num_timesteps"] == run.task.budget
             assert final["episodes"] == 200
+            values = (final["success_rate"], final["domination_rate"], final["conflict_rate"])
+            cells.append(f"{values[0]:.3f} ({values[1]:.2f}, {values[2]:.2f})")
+            finals.append(values)
             transfers.append(result["transfer"]["3"]["success_rate"])
-            seeds.append(
-                f"seed {run.seed} {final['success_rate']:.3f} (domination {final['domination_rate']:.2f}, "
-                f"conflict {final['conflict_rate']:.2f})"
-            )
-        finished += len(seeds)
+        assert len(cells) == len(grid.seeds) == 3
+        mean = [sum(column) / len(column) for column in zip(*finals, strict=True)]
+        cells.append(f"{mean[0]:.2f} ({mean[1]:.2f}, {mean[2]:.2f})")
+        rows[name] = f"| {label} | " + " | ".join(cells) + " |"
         three_discs[name] = sum(transfers) / len(transfers)
-        if seeds:
-            quoted.append(f"{label} " + ", ".join(seeds))
-    readme = " ".join((ROOT / "README.md").read_text().split())
-    assert finished == len(runs)
-    assert f"finished all {len(runs)} runs; success on 200 episodes: {'; '.join(quoted)}." in readme
+    text = (ROOT / "README.md").read_text()
+    assert (
+        "| success (domination, conflict) | seed 0 | seed 1 | seed 2 | mean |\n|---|---|---|---|---|\n"
+        + "\n".join(rows.values())
+        in text
+    )
+    readme = " ".join(text.split())
     outcomes = {result.test.name: result for result in run_planned_tests(grid, collect(grid, ROOT / grid.output_dir))}
     assert all(result.status == "decided" and not result.shown for result in outcomes.values())
     success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
     assert (
-        "Neither test planned before the runs is shown "
+        "Neither test planned before the runs is significant at 0.05 "
         f"(DAIR's success higher: p = {success:.3f}; its domination lower: p = {domination:.3f})" in readme
     )
     assert three_discs["attention"] > three_discs["dair"]
-    assert f"Attention is ahead ({three_discs['attention']:.2f} against {three_discs['dair']:.2f})" in readme
+    assert f"Attention's mean is higher ({three_discs['attention']:.2f} against {three_discs['dair']:.2f};" in readme
 
 
 def table_after(lines: list[str], header: str) -> str:
