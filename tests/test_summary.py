@@ -153,6 +153,11 @@ def test_long_pilot_table_and_decision_are_the_committed_runs():
     assert continued == str(Path(pilot.output_dir) / "runs" / winner / "dair" / "seed0")
 
 
+def planned_test_outcomes(study) -> dict:
+    """The study's planned tests on its committed runs, by name."""
+    return {result.test.name: result for result in run_planned_tests(study, collect(study, ROOT / study.output_dir))}
+
+
 def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
     grid = load_study(ROOT / "studies" / "long_rearrange.yaml")
     rows, three_discs = {}, {}
@@ -179,7 +184,7 @@ def test_the_long_grid_s_runs_and_planned_tests_quoted_in_the_readme():
         in text
     )
     readme = " ".join(text.split())
-    outcomes = {result.test.name: result for result in run_planned_tests(grid, collect(grid, ROOT / grid.output_dir))}
+    outcomes = planned_test_outcomes(grid)
     assert all(result.status == "decided" and not result.shown for result in outcomes.values())
     success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
     assert (
@@ -217,7 +222,7 @@ def test_long_grid_reading_in_the_results_doc_is_the_committed_runs():
         (line,) = (line for line in tables if line.startswith(header))
         assert table_after(tables, line) in doc
     text = " ".join(doc.split())
-    outcomes = {result.test.name: result for result in run_planned_tests(grid, collect(grid, ROOT / grid.output_dir))}
+    outcomes = planned_test_outcomes(grid)
     success, domination = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
     assert (
         f"DAIR's success above Attention's, p = {success:.3f}; "

@@ -61,8 +61,8 @@ def pending_runs(
     """
     output = Path(output_dir)
     pending = [run for run in selected_runs(study, seeds, methods, tasks) if not is_finished(run, output)]
-    started = [run for run in pending if (checkpoint_progress(run, output) or {}).get("status") == "unfinished"]
-    return started + [run for run in pending if run not in started]
+    # a stable sort: grid order within the started runs and within the others
+    return sorted(pending, key=lambda run: (checkpoint_progress(run, output) or {}).get("status") != "unfinished")
 
 
 def selected_runs(
