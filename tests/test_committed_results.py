@@ -23,6 +23,9 @@ STUDIES = [
     "cpu_repro",
     "cpu_repro_extra_seeds",
     "fetch_stretch",
+    "long_door",
+    "long_pilot",
+    "long_rearrange",
     "search_door_budget",
     "search_door_demonstrations",
     "search_door_sparse",
@@ -82,7 +85,11 @@ def test_every_finished_run_ships_its_model(name):
     assert runs
     for run in runs:
         assert (run / "model.zip").stat().st_size > 0, run
-        assert not (run / "checkpoint").exists(), f"{run}: replay-buffer checkpoints are not committed"
+    # a running study keeps its full checkpoints in the run folders on local disk; what must never land is in git
+    folder = ROOT / "results" / name
+    committed = [path.relative_to(folder) for path in tracked_results() if path.is_relative_to(folder)]
+    checkpoints = [path for path in committed if "checkpoint" in path.parts]
+    assert not checkpoints, f"replay-buffer checkpoints are not committed: {checkpoints[:3]}"
 
 
 def test_quoted_run_counts_are_the_committed_ones():
