@@ -238,3 +238,26 @@ def test_long_grid_reading_in_the_results_doc_is_the_committed_runs():
         f"Attention, and 0.8 at {crossings['dair', 0.8]:g}M for DAIR and {crossings['attention', 0.8]:g}M for Attention"
         in text
     )
+
+
+def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_ones():
+    """The running door study is quoted by its finished runs; when another run finishes, the quote must follow."""
+    door = load_study(ROOT / "studies" / "long_door.yaml")
+    finished = {}
+    for run in door.runs():
+        path = run.directory(ROOT / door.output_dir) / "result.json"
+        if path.is_file() and (result := json.loads(path.read_text()))["status"] == "finished":
+            finished[run.method.name, run.seed] = result
+    assert set(finished) == {("dair", 0), ("attention", 0)}, "update the door sentences of README and docs/results.md"
+    dair, attention = finished["dair", 0], finished["attention", 0]
+    (success,) = {result["final"]["success_rate"] for result in (dair, attention)}
+    (samples,) = {result["num_timesteps"] / 1e6 for result in (dair, attention)}
+    (episodes,) = {result["final"]["episodes"] for result in (dair, attention)}
+    results_doc = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    assert (
+        f"its seed-0 runs both ended at {success:.2f} success on {episodes} episodes after {samples:g}M samples, with "
+        f"neither robot touching anything in {dair['final']['untouched_episodes']} (DAIR) and "
+        f"{attention['final']['untouched_episodes']} (Attention) of them" in results_doc
+    )
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert f"(seed 0 of both finished: {success:.2f} success after {samples:g}M samples)" in readme
