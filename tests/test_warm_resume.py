@@ -125,7 +125,7 @@ def interrupted_run(tmp_path, after):
     return run, run.directory(tmp_path)
 
 
-def test_a_run_without_its_local_checkpoint_resumes_warm_from_its_slim_checkpoint(tmp_path):
+def test_a_run_without_its_local_checkpoint_resumes_warm_from_its_slim_checkpoint(tmp_path, capsys):
     run, folder = interrupted_run(tmp_path, after=200)
     meta, slim = read_slim_file(folder / SLIM_FILE)
     assert meta["num_timesteps"] == 200 and meta["state"]["stage"] == 1 and not meta["state"]["stage_complete"]
@@ -141,11 +141,16 @@ def test_a_run_without_its_local_checkpoint_resumes_warm_from_its_slim_checkpoin
         assert_moments_close(slim["optimizers"][name], params[name], rtol=BFLOAT16_RTOL)
     assert th.equal(slim["variables"]["log_ent_coef"], variables["log_ent_coef"])
 
+    tables_here = write_report(run.study, tmp_path)["tables"].read_text()
+    assert "would resume warm" not in capsys.readouterr().out
     shutil.rmtree(folder / "checkpoint")  # a new machine: only the committed results folder is there
     rows = collect(run.study, tmp_path)
     assert rows[0]["status"] == "unfinished" and rows[0]["checkpoint"] == "slim" and rows[0]["num_timesteps"] == 200
     tables = write_report(run.study, tmp_path)["tables"].read_text()
-    assert "dair seed 0: unfinished (slim checkpoint at 200 of 300 env steps, to resume warm; last" in tables
+    # The committed tables read the same on every machine: they do not depend on the local checkpoint
+    assert tables == tables_here
+    assert "dair seed 0: unfinished (checkpoint at 200 of 300 env steps; last" in tables
+    assert "would resume warm from resume.ckpt: rearrange/dair/seed0" in capsys.readouterr().out
 
     recorder = PolicyActionRecorder()
     result = execute_run(run, tmp_path, callbacks=[recorder], verbose=0)

@@ -37,6 +37,7 @@ from sb3_dair.study.checkpoint import atomic_write_text
 from sb3_dair.study.planned_tests import PlannedTestResult, run_planned_tests
 from sb3_dair.study.run import FAILED_FILE, RESULT_FILE, checkpoint_progress, is_finished
 from sb3_dair.study.schema import Study
+from sb3_dair.study.slim_checkpoint import SLIM_FILE
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -149,9 +150,9 @@ def _not_finished(method: str, row: dict[str, Any], budget: int) -> str:
     elif row["status"] == "unfinished":
         curve = row["curve"]
         last = f"; last learning-curve success {curve[-1]['success_rate']:.2f}" if curve else ""
-        slim = row.get("checkpoint") == "slim"
-        where = f"{'slim ' if slim else ''}checkpoint at {row['num_timesteps']} of {budget} env steps"
-        detail = f"{where}{', to resume warm' if slim else ''}{last}"
+        # Not which checkpoint (full or slim): only the slim one is committed, and the tables must read the same on
+        # every machine; write_report prints which runs would resume warm here
+        detail = f"checkpoint at {row['num_timesteps']} of {budget} env steps{last}"
     else:
         detail = ""
     return f"{method} seed {row['seed']}: {row['status']}" + (f" ({detail})" if detail else "")
@@ -326,6 +327,10 @@ def write_report(study: Study, output_dir: str | Path | None = None) -> dict[str
     atomic_write_text(output / "tables.md", markdown_tables(study, rows))
     atomic_write_text(output / "summary.csv", summary_csv(rows))
     pngs = plot_curves(study, rows, output)
+    warm = [f"{row['task']}/{row['method']}/seed{row['seed']}" for row in rows if row.get("checkpoint") == "slim"]
+    if warm:
+        print(f"[study {study.name}] no local checkpoint, would resume warm from {SLIM_FILE}: {', '.join(warm)}",
+              flush=True)  # fmt: skip
     for result in run_planned_tests(study, rows):
         if result.status == "decided":
             verdict = f"p = {result.p_value:.3f}, {'shown' if result.shown else 'not shown'}"
