@@ -7,9 +7,10 @@
 #
 # Task: the grid's task (b) of cpu_repro.yaml (configuration point_push_door: BimanualPointPushDoor-v0, one point
 # holds the spring-loaded door's tab open, the other pushes the disc through) with the sparse reward, the paper's
-# better setting for Attention and DAIR (its Table 2; here search_door_sparse.yaml), instead of the grid's
-# informative one. Preset, input scale and resources are cpu_repro.yaml's (`extends` below): cpu_preset() training
-# settings, input_scale 10, one torch thread per run, two runs side by side. 4M env samples = 500k updates (less 250:
+# better setting for Attention and DAIR (its Figure 2 and Section 5.1, "DAIR and Attention achieve better success
+# rate in the sparse reward setting"; here search_door_sparse.yaml), instead of the grid's informative one.
+# Preset, input scale and resources are cpu_repro.yaml's (`extends` below): cpu_preset() training settings,
+# input_scale 10, one torch thread per run, two runs side by side. 4M env samples = 500k updates (less 250:
 # none during the first learning_starts = 1000 samples), no curriculum (one disc).
 #
 # Protocol as in long_rearrange.yaml: a learning-curve point every 50k updates (400k samples, 50 episodes, env seeds
