@@ -240,6 +240,12 @@ def test_long_grid_reading_in_the_results_doc_is_the_committed_runs():
     )
 
 
+def seeds_text(seeds):
+    """``seed 0``, ``seeds 0 and 1``, ``seeds 0, 1 and 2``."""
+    numbers = [str(seed) for seed in sorted(seeds)]
+    return f"seed {numbers[0]}" if len(numbers) == 1 else f"seeds {', '.join(numbers[:-1])} and {numbers[-1]}"
+
+
 def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_ones():
     """The running door study is quoted by its finished runs; when another run finishes, the quote must follow."""
     door = load_study(ROOT / "studies" / "long_door.yaml")
@@ -247,17 +253,26 @@ def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_one
     for run in door.runs():
         path = run.directory(ROOT / door.output_dir) / "result.json"
         if path.is_file() and (result := json.loads(path.read_text()))["status"] == "finished":
-            finished[run.method.name, run.seed] = result
-    assert set(finished) == {("dair", 0), ("attention", 0)}, "update the door sentences of README and docs/results.md"
-    dair, attention = finished["dair", 0], finished["attention", 0]
-    (success,) = {result["final"]["success_rate"] for result in (dair, attention)}
-    (samples,) = {result["num_timesteps"] / 1e6 for result in (dair, attention)}
-    (episodes,) = {result["final"]["episodes"] for result in (dair, attention)}
-    results_doc = " ".join((ROOT / "docs" / "results.md").read_text().split())
-    assert (
-        f"its seed-0 runs both ended at {success:.2f} success on {episodes} episodes after {samples:g}M samples, with "
-        f"neither robot touching anything in {dair['final']['untouched_episodes']} (DAIR) and "
-        f"{attention['final']['untouched_episodes']} (Attention) of them" in results_doc
+            finished.setdefault(run.method.name, {})[run.seed] = result
+    labels = {"dair": "DAIR", "attention": "Attention"}
+    assert finished and set(finished) <= set(labels)
+    results = [result for runs in finished.values() for result in runs.values()]
+    # One sentence quotes them all while they agree; a run that differs needs a sentence of its own
+    (success,) = {result["final"]["success_rate"] for result in results}
+    (samples,) = {result["num_timesteps"] / 1e6 for result in results}
+    (episodes,) = {result["final"]["episodes"] for result in results}
+    which = " and ".join(f"{labels[method]} {seeds_text(runs)}" for method, runs in finished.items())
+    untouched = " and ".join(
+        f"{', '.join(str(runs[seed]['final']['untouched_episodes']) for seed in sorted(runs))} ({labels[method]})"
+        for method, runs in finished.items()
     )
+    every = "both" if len(results) == 2 else "all"
+    results_doc = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    expected_doc = (
+        f"its finished runs so far ({which}) {every} ended at {success:.2f} success on {episodes} episodes after "
+        f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
+    )
+    assert expected_doc in results_doc, f"docs/results.md should say: {expected_doc}"
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert f"(seed 0 of both finished: {success:.2f} success after {samples:g}M samples)" in readme
+    expected_readme = f"(finished so far: {which}, {every} {success:.2f} success after {samples:g}M samples)"
+    assert expected_readme in readme, f"README.md should say: {expected_readme}"
