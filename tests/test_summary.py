@@ -247,7 +247,7 @@ def seeds_text(seeds):
 
 
 def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_ones():
-    """The running door study is quoted by its finished runs; when another run finishes, the quote must follow."""
+    """The door study is quoted by its finished runs while it runs, and by its table and planned tests once done."""
     door = load_study(ROOT / "studies" / "long_door.yaml")
     finished = {}
     for run in door.runs():
@@ -268,11 +268,28 @@ def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_one
     )
     every = "both" if len(results) == 2 else "all"
     results_doc = " ".join((ROOT / "docs" / "results.md").read_text().split())
-    expected_doc = (
-        f"its finished runs so far ({which}) {every} ended at {success:.2f} success on {episodes} episodes after "
-        f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
-    )
-    assert expected_doc in results_doc, f"docs/results.md should say: {expected_doc}"
     readme = " ".join((ROOT / "README.md").read_text().split())
-    expected_readme = f"(finished so far: {which}, {every} {success:.2f} success after {samples:g}M samples)"
+    if len(results) < len(door.runs()):
+        expected_doc = (
+            f"its finished runs so far ({which}) {every} ended at {success:.2f} success on {episodes} episodes after "
+            f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
+        )
+        expected_readme = f"(finished so far: {which}, {every} {success:.2f} success after {samples:g}M samples)"
+    else:
+        tables = (ROOT / door.output_dir / "tables.md").read_text().splitlines()
+        (line,) = (line for line in tables if line.startswith("| method | runs | success |"))
+        assert table_after(tables, line) in (ROOT / "docs" / "results.md").read_text()
+        outcomes = planned_test_outcomes(door)
+        assert all(result.status == "decided" for result in outcomes.values())
+        success_p, domination_p = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
+        expected_doc = (
+            f"all {len(results)} of its runs ({which}) ended at {success:.2f} success on {episodes} episodes after "
+            f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
+        )
+        assert (
+            f"on the door, DAIR's success above Attention's: p = {success_p:.3f}; "
+            f"its domination below Attention's: p = {domination_p:.3f}" in results_doc
+        ), "docs/results.md should quote the door's planned tests"
+        expected_readme = f"all {len(results)} runs ({which}) ended at {success:.2f} success after {samples:g}M samples"
+    assert expected_doc in results_doc, f"docs/results.md should say: {expected_doc}"
     assert expected_readme in readme, f"README.md should say: {expected_readme}"
