@@ -246,50 +246,43 @@ def seeds_text(seeds):
     return f"seed {numbers[0]}" if len(numbers) == 1 else f"seeds {', '.join(numbers[:-1])} and {numbers[-1]}"
 
 
-def test_the_door_study_s_finished_runs_quoted_in_the_docs_are_the_committed_ones():
-    """The door study is quoted by its finished runs while it runs, and by its table and planned tests once done."""
+def test_the_door_study_s_reading_in_the_docs_is_the_committed_runs():
+    """The door study's table, planned tests and runs quoted in docs/results.md and the README are its run files'."""
     door = load_study(ROOT / "studies" / "long_door.yaml")
-    finished = {}
+    runs = {}
     for run in door.runs():
-        path = run.directory(ROOT / door.output_dir) / "result.json"
-        if path.is_file() and (result := json.loads(path.read_text()))["status"] == "finished":
-            finished.setdefault(run.method.name, {})[run.seed] = result
+        result = json.loads((run.directory(ROOT / door.output_dir) / "result.json").read_text())
+        assert result["status"] == "finished"
+        runs.setdefault(run.method.name, {})[run.seed] = result
     labels = {"dair": "DAIR", "attention": "Attention"}
-    assert finished and set(finished) <= set(labels)
-    results = [result for runs in finished.values() for result in runs.values()]
-    # One sentence quotes them all while they agree; a run that differs needs a sentence of its own
+    assert set(runs) == set(labels)
+    results = [result for by_seed in runs.values() for result in by_seed.values()]
+    # One sentence quotes them all while they agree; a run that differs would need a sentence of its own
     (success,) = {result["final"]["success_rate"] for result in results}
     (samples,) = {result["num_timesteps"] / 1e6 for result in results}
     (episodes,) = {result["final"]["episodes"] for result in results}
-    which = " and ".join(f"{labels[method]} {seeds_text(runs)}" for method, runs in finished.items())
+    which = " and ".join(f"{labels[method]} {seeds_text(by_seed)}" for method, by_seed in runs.items())
     untouched = " and ".join(
-        f"{', '.join(str(runs[seed]['final']['untouched_episodes']) for seed in sorted(runs))} ({labels[method]})"
-        for method, runs in finished.items()
+        f"{', '.join(str(by_seed[seed]['final']['untouched_episodes']) for seed in sorted(by_seed))} ({labels[method]})"
+        for method, by_seed in runs.items()
     )
-    every = "both" if len(results) == 2 else "all"
-    results_doc = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    doc = (ROOT / "docs" / "results.md").read_text()
+    tables = (ROOT / door.output_dir / "tables.md").read_text().splitlines()
+    (line,) = (line for line in tables if line.startswith("| method | runs | success |"))
+    assert table_after(tables, line) in doc
+    text = " ".join(doc.split())
+    expected = (
+        f"all {len(results)} of its runs ({which}) ended at {success:.2f} success on {episodes} episodes after "
+        f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
+    )
+    assert expected in text, f"docs/results.md should say: {expected}"
+    outcomes = planned_test_outcomes(door)
+    assert all(result.status == "decided" and not result.shown for result in outcomes.values())
+    success_p, domination_p = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
+    assert (
+        f"on the door, DAIR's success above Attention's: p = {success_p:.3f}; "
+        f"its domination below Attention's: p = {domination_p:.3f}" in text
+    )
     readme = " ".join((ROOT / "README.md").read_text().split())
-    if len(results) < len(door.runs()):
-        expected_doc = (
-            f"its finished runs so far ({which}) {every} ended at {success:.2f} success on {episodes} episodes after "
-            f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
-        )
-        expected_readme = f"(finished so far: {which}, {every} {success:.2f} success after {samples:g}M samples)"
-    else:
-        tables = (ROOT / door.output_dir / "tables.md").read_text().splitlines()
-        (line,) = (line for line in tables if line.startswith("| method | runs | success |"))
-        assert table_after(tables, line) in (ROOT / "docs" / "results.md").read_text()
-        outcomes = planned_test_outcomes(door)
-        assert all(result.status == "decided" for result in outcomes.values())
-        success_p, domination_p = outcomes["success_higher"].p_value, outcomes["domination_lower"].p_value
-        expected_doc = (
-            f"all {len(results)} of its runs ({which}) ended at {success:.2f} success on {episodes} episodes after "
-            f"{samples:g}M samples, with neither robot touching anything in {untouched} of them"
-        )
-        assert (
-            f"on the door, DAIR's success above Attention's: p = {success_p:.3f}; "
-            f"its domination below Attention's: p = {domination_p:.3f}" in results_doc
-        ), "docs/results.md should quote the door's planned tests"
-        expected_readme = f"all {len(results)} runs ({which}) ended at {success:.2f} success after {samples:g}M samples"
-    assert expected_doc in results_doc, f"docs/results.md should say: {expected_doc}"
-    assert expected_readme in readme, f"README.md should say: {expected_readme}"
+    expected = f"all {len(results)} runs ({which}) ended at {success:.2f} success after {samples:g}M samples"
+    assert expected in readme, f"README.md should say: {expected}"
