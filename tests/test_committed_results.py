@@ -62,6 +62,10 @@ def test_every_method_s_models_load_without_trusting_the_file(name):
     from sb3_dair.evaluation import load_model
 
     study = load_study(ROOT / "studies" / f"{name}.yaml")
+    finished = set(finished_runs(name))
+    trained = {
+        (run.task.name, run.method.name) for run in study.runs() if run.directory(ROOT / "results" / name) in finished
+    }
     checked = set()
     for run in study.runs():  # one model per (task, method): the file format is the method's, not the seed's
         folder = run.directory(ROOT / "results" / name)
@@ -76,7 +80,8 @@ def test_every_method_s_models_load_without_trusting_the_file(name):
         assert env.action_space.contains(action), run.key
         env.close()
         checked.add((run.task.name, run.method.name))
-    assert len(checked) == len(study.tasks) * len(study.methods)
+    # a study still running has no model yet for a method none of whose runs has finished
+    assert checked == trained and checked, (checked, trained)
 
 
 @pytest.mark.parametrize("name", STUDIES)
