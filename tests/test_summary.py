@@ -286,3 +286,42 @@ def test_the_door_study_s_reading_in_the_docs_is_the_committed_runs():
     readme = " ".join((ROOT / "README.md").read_text().split())
     expected = f"all {len(results)} runs ({which}) ended at {success:.2f} success after {samples:g}M samples"
     assert expected in readme, f"README.md should say: {expected}"
+
+
+def finished_results(study) -> dict:
+    """``{(method, seed): result}`` of the study's committed runs that have finished."""
+    results = {}
+    for run in study.runs():
+        path = run.directory(ROOT / study.output_dir) / "result.json"
+        if path.is_file() and (result := json.loads(path.read_text()))["status"] == "finished":
+            results[run.method.name, run.seed] = result
+    return results
+
+
+def test_the_collision_study_s_finished_runs_quoted_in_the_docs():
+    """Every finished run of the collision-penalty study is quoted in docs/results.md beside the same method and
+    seed trained without the penalty (the long grid), from both runs' result.json."""
+    collision = finished_results(load_study(ROOT / "studies" / "long_rearrange_collision.yaml"))
+    without = finished_results(load_study(ROOT / "studies" / "long_rearrange.yaml"))
+    labels = {"dair": "DAIR", "attention": "Attention"}
+
+    def cell(result: dict) -> str:
+        final = result["final"]
+        return f"{final['success_rate']:.3f} ({final['conflict_rate']:.2f}, {final['contact_rate']:.3f})"
+
+    runs = sorted(collision, key=lambda key: (list(labels).index(key[0]), key[1]))
+    if runs:
+        (episodes,) = {collision[key]["final"]["episodes"] for key in runs}
+        (samples,) = {collision[key]["num_timesteps"] / 1e6 for key in runs}
+        quoted = "; ".join(
+            f"{labels[method]} seed {seed} {cell(collision[method, seed])} against {cell(without[method, seed])}"
+            for method, seed in runs
+        )
+        expected = (
+            f"Its finished runs, on {episodes} episodes after {samples:g}M samples, success (conflict, robot-robot "
+            f"contact) with the penalty against the same seed without it: {quoted}."
+        )
+    else:  # the docs must not read as if some had
+        expected = "None of its runs has finished yet."
+    text = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    assert expected in text, f"docs/results.md should say: {expected}"
