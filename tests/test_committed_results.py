@@ -26,6 +26,7 @@ STUDIES = [
     "long_door",
     "long_pilot",
     "long_rearrange",
+    "long_rearrange_collision",
     "search_door_budget",
     "search_door_demonstrations",
     "search_door_sparse",
